@@ -1,0 +1,26 @@
+//! `rioc`: Riemannian inverse optimal control (RIOC) of human arm pointing movements.
+//!
+//! Layers, bottom up:
+//! - [`nlp`]: the general nonlinear program interface `min f(x) s.t. c(x) = 0, xl <= x <= xu`.
+//! - [`kkt`]: assembly and factorisation of the primal-dual KKT system behind a small trait.
+//! - [`ipm`]: a primal-dual interior-point solver in the style of IPOPT.
+//! - [`problems`]: a factory of test problems (Hock-Schittkowski) shared by tests and benches.
+//! - [`arm`]: the planar two-link arm, its cost terms and the multiple-shooting pointing DOC.
+//! - [`ioc`]: the Riemannian Jacobian, the RIOC outer loop and the bilevel baseline.
+//! - [`report`]: the identification report shared by `rioc identify`, the replay and the node.
+//! - [`msgs`]: ROS 2 message mirrors (CDR) of JointState, CostWeights, JointTrajectory, ...
+//! - [`bag`]: rosbag2 MCAP reading and writing.
+//! - [`segment`]: online segmentation of a joint stream into pointing movements.
+//! - [`node`]: the ROS 2 node and the pipeline it shares with the replay harness.
+
+pub mod arm;
+pub mod bag;
+pub mod ioc;
+pub mod ipm;
+pub mod kkt;
+pub mod msgs;
+pub mod nlp;
+pub mod node;
+pub mod problems;
+pub mod report;
+pub mod segment;
