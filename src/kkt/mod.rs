@@ -84,27 +84,120 @@ pub struct KktMatrix {
 impl KktMatrix {
     /// Builds the pattern of K from the Hessian (lower triangle, n x n) and Jacobian
     /// (m x n) patterns; duplicates are merged, every diagonal entry is present.
+    /// Hessian entries given in the upper triangle are mirrored to the lower one.
     pub fn new(hessian: &SparsityPattern, jacobian: &SparsityPattern) -> Self {
-        let _ = (hessian, jacobian, &Self::fill, &Self::multiply);
-        unimplemented!("owned by the IPM core")
+        let n = hessian.nrows;
+        let m = jacobian.nrows;
+        let dim = n + m;
+        // (row, col) of every structural entry in the lower triangle, with a tag saying
+        // where its value comes from.
+        let mut entries: Vec<(usize, usize)> =
+            Vec::with_capacity(dim + hessian.nnz() + jacobian.nnz());
+        entries.extend((0..dim).map(|i| (i, i)));
+        for (&r, &c) in hessian.rows.iter().zip(&hessian.cols) {
+            entries.push(if r >= c { (r, c) } else { (c, r) });
+        }
+        for (&r, &c) in jacobian.rows.iter().zip(&jacobian.cols) {
+            // J sits below the Hessian block: row n + r, column c (< n <= n + r).
+            entries.push((n + r, c));
+        }
+        let mut sorted: Vec<(usize, usize)> = entries.iter().map(|&(r, c)| (c, r)).collect();
+        sorted.sort_unstable();
+        sorted.dedup();
+        let mut col_ptr = vec![0usize; dim + 1];
+        let mut row_idx = Vec::with_capacity(sorted.len());
+        for &(c, r) in &sorted {
+            col_ptr[c + 1] += 1;
+            row_idx.push(r);
+        }
+        for j in 0..dim {
+            col_ptr[j + 1] += col_ptr[j];
+        }
+        let slot = |r: usize, c: usize| -> usize {
+            let range = col_ptr[c]..col_ptr[c + 1];
+            let off = row_idx[range.clone()]
+                .binary_search(&r)
+                .expect("entry inserted above");
+            range.start + off
+        };
+        let diag_slot = (0..dim).map(|i| slot(i, i)).collect();
+        let hess_slot = entries[dim..dim + hessian.nnz()]
+            .iter()
+            .map(|&(r, c)| slot(r, c))
+            .collect();
+        let jac_slot = entries[dim + hessian.nnz()..]
+            .iter()
+            .map(|&(r, c)| slot(r, c))
+            .collect();
+        let nnz = row_idx.len();
+        Self {
+            n,
+            m,
+            col_ptr,
+            row_idx,
+            values: vec![0.0; nnz],
+            delta_c: 0.0,
+            hess_slot,
+            jac_slot,
+            diag_slot,
+        }
     }
 
     /// Refills all values: `hess_values` / `jac_values` in their pattern order, `diag_x`
     /// (length n) added to the Hessian diagonal, and `-delta_c` on the constraint diagonal.
     pub fn fill(&mut self, hess_values: &[f64], jac_values: &[f64], diag_x: &[f64], delta_c: f64) {
-        let _ = (hess_values, jac_values, diag_x, delta_c, &self.hess_slot, &self.jac_slot, &self.diag_slot);
-        unimplemented!("owned by the IPM core")
+        debug_assert_eq!(hess_values.len(), self.hess_slot.len());
+        debug_assert_eq!(jac_values.len(), self.jac_slot.len());
+        debug_assert_eq!(diag_x.len(), self.n);
+        self.values.iter_mut().for_each(|v| *v = 0.0);
+        for (&s, &v) in self.hess_slot.iter().zip(hess_values) {
+            self.values[s] += v;
+        }
+        for (&s, &v) in self.jac_slot.iter().zip(jac_values) {
+            self.values[s] += v;
+        }
+        for (i, &d) in diag_x.iter().enumerate() {
+            self.values[self.diag_slot[i]] += d;
+        }
+        for i in self.n..self.n + self.m {
+            self.values[self.diag_slot[i]] = -delta_c;
+        }
+        self.delta_c = delta_c;
     }
 
     /// `y = K x` for the full symmetric K; with `include_delta_c = false` the constraint
     /// diagonal regularisation is left out (the unregularised system, for refinement).
     pub fn multiply(&self, x: &[f64], y: &mut [f64], include_delta_c: bool) {
-        let _ = (x, y, include_delta_c);
-        unimplemented!("owned by the IPM core")
+        y.iter_mut().for_each(|v| *v = 0.0);
+        for j in 0..self.dim() {
+            for p in self.col_ptr[j]..self.col_ptr[j + 1] {
+                let i = self.row_idx[p];
+                let v = self.values[p];
+                y[i] += v * x[j];
+                if i != j {
+                    y[j] += v * x[i];
+                }
+            }
+        }
+        if !include_delta_c {
+            for i in self.n..self.dim() {
+                y[i] += self.delta_c * x[i];
+            }
+        }
+    }
+
+    /// Position in `values` of the diagonal entry of row/column `i`.
+    pub fn diag_slot(&self, i: usize) -> usize {
+        self.diag_slot[i]
     }
 
     /// Dimension n + m.
     pub fn dim(&self) -> usize {
         self.n + self.m
+    }
+
+    /// Number of stored entries (lower triangle).
+    pub fn nnz(&self) -> usize {
+        self.row_idx.len()
     }
 }
