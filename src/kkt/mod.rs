@@ -14,6 +14,10 @@
 
 use crate::nlp::SparsityPattern;
 
+pub mod faer_ldlt;
+
+pub use faer_ldlt::FaerLdlt;
+
 /// Numbers of positive, negative and zero pivots of a factorisation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Inertia {
@@ -31,6 +35,19 @@ pub enum KktError {
     Breakdown { index: usize },
     #[error("KKT solver used before symbolic analysis")]
     NotAnalyzed,
+    #[error("KKT solve requested without a successful factorisation (singular last factor)")]
+    NotFactored,
+    #[error("KKT matrix has {got} rows/entries where the analysed pattern has {expected}")]
+    PatternMismatch { got: usize, expected: usize },
+    #[error("KKT right-hand side has length {got}, expected {expected} ({nrhs} columns of {dim})")]
+    RhsLength {
+        got: usize,
+        expected: usize,
+        nrhs: usize,
+        dim: usize,
+    },
+    #[error("KKT symbolic analysis failed: {reason}")]
+    Analysis { reason: String },
 }
 
 /// Which factorisation back end the IPM uses.
@@ -44,6 +61,18 @@ pub enum KktBackend {
     /// Banded when the problem supplies a stage ordering, otherwise faer.
     #[default]
     Auto,
+}
+
+/// The back end the IPM uses: [`KktBackend::FaerLdlt`] always gives faer's sparse LDL^T;
+/// [`KktBackend::Banded`] and [`KktBackend::Auto`] (when the problem supplies a stage
+/// ordering) are meant for the structure-exploiting banded back end, which is wired in
+/// here when it lands (`src/kkt/banded.rs`); until then they also use faer with the
+/// problem's ordering.
+pub fn make_solver(backend: KktBackend, ordering_available: bool) -> Box<dyn KktSolver> {
+    match (backend, ordering_available) {
+        (KktBackend::FaerLdlt, _) => Box::new(FaerLdlt::new()),
+        (KktBackend::Banded, _) | (KktBackend::Auto, _) => Box::new(FaerLdlt::new()),
+    }
 }
 
 /// A linear solver for the quasi-definite KKT matrix.

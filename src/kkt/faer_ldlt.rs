@@ -1,0 +1,279 @@
+//! faer's sparse LDL^T (simplicial or supernodal, chosen by faer from the flop count) as a
+//! [`KktSolver`] back end.
+//!
+//! faer's LDL^T does not pivot across supernodes, so it is only reliable on a
+//! quasi-definite K (positive definite Hessian block after inertia correction, negative
+//! definite constraint block `-delta_c I`). faer's dynamic regularisation, which forces
+//! pivot signs, is switched off: it would hide a wrong inertia from the IPM. The inertia is
+//! read off the signs of D; a zero, tiny or non-finite pivot counts as `zero` (and a pivot
+//! that stops faer's factorisation counts the remaining pivots as zero too).
+
+use super::{Inertia, KktError, KktMatrix, KktSolver};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::ldlt::factor::{LdltParams, LdltRegularization};
+use faer::mat::MatMut;
+use faer::perm::PermRef;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, supernodal::SupernodalLdltRef, CholeskySymbolicParams, LdltRef,
+    SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
+};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, Par, Side, Spec};
+
+/// A pivot `d` with `|d| <= ZERO_PIVOT_REL * max(1, max |K_ij|)` is counted as zero.
+const ZERO_PIVOT_REL: f64 = 1e-20;
+
+/// Number of right-hand sides the solve scratch is sized for at analysis; a larger
+/// request grows it once.
+const DEFAULT_NRHS: usize = 2;
+
+/// faer sparse LDL^T back end: symbolic analysis once, numeric factorisation per call into
+/// buffers sized at analysis (no allocation in [`KktSolver::factor`]).
+pub struct FaerLdlt {
+    state: Option<Analysed>,
+}
+
+struct Analysed {
+    dim: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    symbolic: SymbolicCholesky<usize>,
+    l_values: Vec<f64>,
+    factor_mem: MemBuffer,
+    solve_mem: MemBuffer,
+    solve_nrhs: usize,
+    factored: bool,
+}
+
+impl Default for FaerLdlt {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl FaerLdlt {
+    pub fn new() -> Self {
+        Self { state: None }
+    }
+
+    /// Number of stored entries of the L factor (diagonal included), after analysis.
+    pub fn factor_nnz(&self) -> Option<usize> {
+        self.state.as_ref().map(|s| s.symbolic.len_val())
+    }
+
+    /// Whether faer chose its supernodal (blocked) variant for this pattern.
+    pub fn is_supernodal(&self) -> Option<bool> {
+        self.state
+            .as_ref()
+            .map(|s| matches!(s.symbolic.raw(), SymbolicCholeskyRaw::Supernodal(_)))
+    }
+}
+
+/// Checks that `k`'s compressed-column pattern is a valid lower triangle with the
+/// diagonal present, so that faer's checked constructors cannot panic later.
+fn validate_pattern(k: &KktMatrix) -> Result<(), KktError> {
+    let dim = k.dim();
+    let bad = |reason: String| Err(KktError::Analysis { reason });
+    if k.col_ptr.len() != dim + 1 || k.col_ptr[0] != 0 {
+        return bad(format!(
+            "column pointer array has length {} (expected {})",
+            k.col_ptr.len(),
+            dim + 1
+        ));
+    }
+    if k.col_ptr[dim] != k.row_idx.len() || k.values.len() != k.row_idx.len() {
+        return bad(format!(
+            "{} row indices and {} values for {} entries",
+            k.row_idx.len(),
+            k.values.len(),
+            k.col_ptr[dim]
+        ));
+    }
+    for j in 0..dim {
+        let (a, b) = (k.col_ptr[j], k.col_ptr[j + 1]);
+        if a > b || b > k.row_idx.len() {
+            return bad(format!("column pointers decrease at column {j}"));
+        }
+        let rows = &k.row_idx[a..b];
+        if rows.first() != Some(&j) {
+            return bad(format!("column {j} does not start with its diagonal"));
+        }
+        if rows.windows(2).any(|w| w[0] >= w[1]) || rows.last().is_some_and(|&r| r >= dim) {
+            return bad(format!(
+                "row indices of column {j} unsorted or out of range"
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn validate_ordering(ordering: &[usize], dim: usize) -> Result<Vec<usize>, KktError> {
+    if ordering.len() != dim {
+        return Err(KktError::BadOrdering {
+            got: ordering.len(),
+            expected: dim,
+        });
+    }
+    let mut inv = vec![usize::MAX; dim];
+    for (pos, &i) in ordering.iter().enumerate() {
+        if i >= dim || inv[i] != usize::MAX {
+            return Err(KktError::BadOrdering {
+                got: ordering.len(),
+                expected: dim,
+            });
+        }
+        inv[i] = pos;
+    }
+    Ok(inv)
+}
+
+impl KktSolver for FaerLdlt {
+    fn analyze(&mut self, k: &KktMatrix, ordering: Option<&[usize]>) -> Result<(), KktError> {
+        validate_pattern(k)?;
+        let dim = k.dim();
+        let col_ptr = k.col_ptr.clone();
+        let row_idx = k.row_idx.clone();
+        let pattern = SymbolicSparseColMatRef::new_checked(dim, dim, &col_ptr, None, &row_idx);
+        let params = CholeskySymbolicParams::default();
+        let symbolic = match ordering {
+            Some(ord) => {
+                let inv = validate_ordering(ord, dim)?;
+                let perm = PermRef::new_checked(ord, &inv, dim);
+                factorize_symbolic_cholesky(
+                    pattern,
+                    Side::Lower,
+                    SymmetricOrdering::Custom(perm),
+                    params,
+                )
+            }
+            None => {
+                factorize_symbolic_cholesky(pattern, Side::Lower, SymmetricOrdering::Amd, params)
+            }
+        }
+        .map_err(|e| KktError::Analysis {
+            reason: format!("{e:?}"),
+        })?;
+        let factor_req = symbolic
+            .factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Spec::<LdltParams, f64>::default());
+        let solve_req = symbolic.solve_in_place_scratch::<f64>(DEFAULT_NRHS, Par::Seq);
+        let alloc = |req: StackReq| {
+            MemBuffer::try_new(req).map_err(|_| KktError::Analysis {
+                reason: "out of memory for the factorisation workspace".into(),
+            })
+        };
+        let factor_mem = alloc(factor_req)?;
+        let solve_mem = alloc(solve_req)?;
+        let l_values = vec![0.0; symbolic.len_val()];
+        self.state = Some(Analysed {
+            dim,
+            col_ptr,
+            row_idx,
+            symbolic,
+            l_values,
+            factor_mem,
+            solve_mem,
+            solve_nrhs: DEFAULT_NRHS,
+            factored: false,
+        });
+        Ok(())
+    }
+
+    fn factor(&mut self, k: &KktMatrix) -> Result<Inertia, KktError> {
+        let st = self.state.as_mut().ok_or(KktError::NotAnalyzed)?;
+        if k.dim() != st.dim || k.values.len() != st.row_idx.len() {
+            return Err(KktError::PatternMismatch {
+                got: k.values.len(),
+                expected: st.row_idx.len(),
+            });
+        }
+        st.factored = false;
+        let pattern =
+            SymbolicSparseColMatRef::new_checked(st.dim, st.dim, &st.col_ptr, None, &st.row_idx);
+        let a = SparseColMatRef::new(pattern, &k.values);
+        let scale = k.values.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+        let tiny = ZERO_PIVOT_REL * scale;
+        if !scale.is_finite() {
+            return Ok(Inertia {
+                positive: 0,
+                negative: 0,
+                zero: st.dim,
+            });
+        }
+        let stack = MemStack::new(&mut st.factor_mem);
+        let result = st.symbolic.factorize_numeric_ldlt::<f64>(
+            &mut st.l_values,
+            a,
+            Side::Lower,
+            LdltRegularization::default(),
+            Par::Seq,
+            stack,
+            Spec::<LdltParams, f64>::default(),
+        );
+        if result.is_err() {
+            // faer stops at an exactly zero or non-finite pivot; the signs of the
+            // remaining pivots are unknown, so the whole inertia is reported as zero.
+            return Ok(Inertia {
+                positive: 0,
+                negative: 0,
+                zero: st.dim,
+            });
+        }
+        let mut inertia = Inertia::default();
+        let mut count = |d: f64| {
+            if !d.is_finite() || d.abs() <= tiny {
+                inertia.zero += 1;
+            } else if d > 0.0 {
+                inertia.positive += 1;
+            } else {
+                inertia.negative += 1;
+            }
+        };
+        match st.symbolic.raw() {
+            SymbolicCholeskyRaw::Simplicial(sym) => {
+                for &p in &sym.col_ptr()[..st.dim] {
+                    count(st.l_values[p]);
+                }
+            }
+            SymbolicCholeskyRaw::Supernodal(sym) => {
+                let ldlt = SupernodalLdltRef::new(sym, &st.l_values);
+                for s in 0..sym.n_supernodes() {
+                    let block = ldlt.supernode(s).val();
+                    for j in 0..block.ncols() {
+                        count(block[(j, j)]);
+                    }
+                }
+            }
+        }
+        st.factored = inertia.zero == 0;
+        Ok(inertia)
+    }
+
+    fn solve_in_place(&mut self, rhs: &mut [f64], nrhs: usize) -> Result<(), KktError> {
+        let st = self.state.as_mut().ok_or(KktError::NotAnalyzed)?;
+        if rhs.len() != nrhs * st.dim {
+            return Err(KktError::RhsLength {
+                got: rhs.len(),
+                expected: nrhs * st.dim,
+                nrhs,
+                dim: st.dim,
+            });
+        }
+        if !st.factored {
+            return Err(KktError::NotFactored);
+        }
+        if nrhs == 0 {
+            return Ok(());
+        }
+        if nrhs > st.solve_nrhs {
+            let req = st.symbolic.solve_in_place_scratch::<f64>(nrhs, Par::Seq);
+            st.solve_mem = MemBuffer::try_new(req).map_err(|_| KktError::Analysis {
+                reason: "out of memory for the solve workspace".into(),
+            })?;
+            st.solve_nrhs = nrhs;
+        }
+        let ldlt = LdltRef::new(&st.symbolic, &st.l_values);
+        let mat = MatMut::from_column_major_slice_mut(rhs, st.dim, nrhs);
+        ldlt.solve_in_place_with_conj(Conj::No, mat, Par::Seq, MemStack::new(&mut st.solve_mem));
+        Ok(())
+    }
+}
