@@ -91,8 +91,13 @@ fn hs071_multipliers_and_statistics() {
     let p = hs::hs071();
     let s = solve(&p, &IpmSettings::default(), None);
     assert_eq!(s.status, SolveStatus::Solved);
-    // x1 sits at its lower bound with a positive multiplier; the others are inactive.
-    assert!(s.z_lower[0] > 0.1, "z_l[0] = {}", s.z_lower[0]);
+    // The multipliers IPOPT's documentation prints for its hs071 example (same sign
+    // convention, L = f + lambda^T c - z_l^T (x - xl) - ...), to its 7 digits.
+    assert!((s.lambda[0] - (-0.5522937)).abs() < 1e-6, "{:?}", s.lambda);
+    assert!((s.lambda[1] - 0.1614686).abs() < 1e-6, "{:?}", s.lambda);
+    assert!((s.z_lower[0] - 1.087871).abs() < 1e-6, "{:?}", s.z_lower);
+    // The slack's multiplier equals -lambda[0] (its bound s >= 25 is active).
+    assert!((s.z_lower[4] + s.lambda[0]).abs() < 1e-8);
     assert!(s.z_lower[1] < 1e-6 && s.z_upper[1] < 1e-6);
     assert!(s.stats.kkt_error <= 1e-8);
     assert!(s.stats.factorizations >= s.stats.iterations);
@@ -340,4 +345,178 @@ fn status_serialises_snake_case() {
     assert_eq!(v, "\"numerical_failure\"");
     let v = serde_json::to_string(&SolveStatus::MaxIterations).unwrap();
     assert_eq!(v, "\"max_iterations\"");
+}
+
+/// Central finite differences of the gradient, Jacobian and Lagrangian Hessian of every
+/// factory problem at seeded random points.
+#[test]
+fn problem_derivatives_match_finite_differences() {
+    use rand::rngs::StdRng;
+    use rand::{RngExt, SeedableRng};
+    let mut rng = StdRng::seed_from_u64(99);
+    let mut all: Vec<Box<dyn Nlp>> = Vec::new();
+    for tp in problems::feasible() {
+        all.push(Box::new(tp.problem));
+    }
+    for p in problems::infeasible() {
+        all.push(Box::new(p));
+    }
+    all.push(Box::new(problems::Pendulum::new(7)));
+    for p in &all {
+        let (n, m) = (p.num_variables(), p.num_constraints());
+        let jp = p.jacobian_pattern();
+        let hp = p.hessian_pattern();
+        for _ in 0..3 {
+            let x: Vec<f64> = (0..n).map(|_| rng.random_range(0.5..2.0)).collect();
+            let lam: Vec<f64> = (0..m).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let sigma = rng.random_range(0.5..2.0);
+            let h = f64::EPSILON.powf(1.0 / 3.0);
+            let mut g = vec![0.0; n];
+            p.eval_gradient(&x, &mut g);
+            let mut jv = vec![0.0; jp.nnz()];
+            p.eval_jacobian(&x, &mut jv);
+            let mut jac = vec![0.0; m * n];
+            for ((&r, &c), &v) in jp.rows.iter().zip(&jp.cols).zip(&jv) {
+                jac[r * n + c] += v;
+            }
+            let mut hv = vec![0.0; hp.nnz()];
+            p.eval_hessian(&x, sigma, &lam, &mut hv);
+            let mut hess = vec![0.0; n * n];
+            for ((&r, &c), &v) in hp.rows.iter().zip(&hp.cols).zip(&hv) {
+                hess[r * n + c] += v;
+                if r != c {
+                    hess[c * n + r] += v;
+                }
+            }
+            // Gradient of the Lagrangian sigma f + lambda^T c at a point.
+            let grad_lag = |y: &[f64]| {
+                let mut gl = vec![0.0; n];
+                p.eval_gradient(y, &mut gl);
+                gl.iter_mut().for_each(|v| *v *= sigma);
+                let mut jy = vec![0.0; jp.nnz()];
+                p.eval_jacobian(y, &mut jy);
+                for ((&r, &c), &v) in jp.rows.iter().zip(&jp.cols).zip(&jy) {
+                    gl[c] += lam[r] * v;
+                }
+                gl
+            };
+            for k in 0..n {
+                let mut xp = x.clone();
+                let mut xm = x.clone();
+                xp[k] += h;
+                xm[k] -= h;
+                let fd = (p.eval_objective(&xp) - p.eval_objective(&xm)) / (2.0 * h);
+                assert!((fd - g[k]).abs() <= 1e-6 * g[k].abs().max(1.0), "grad {k}");
+                let (mut cp, mut cm) = (vec![0.0; m], vec![0.0; m]);
+                p.eval_constraints(&xp, &mut cp);
+                p.eval_constraints(&xm, &mut cm);
+                for r in 0..m {
+                    let fd = (cp[r] - cm[r]) / (2.0 * h);
+                    let a = jac[r * n + k];
+                    assert!((fd - a).abs() <= 1e-6 * a.abs().max(1.0), "jac ({r},{k})");
+                }
+                let (gp, gm) = (grad_lag(&xp), grad_lag(&xm));
+                for r in 0..n {
+                    let fd = (gp[r] - gm[r]) / (2.0 * h);
+                    let a = hess[r * n + k];
+                    assert!(
+                        (fd - a).abs() <= 1e-5 * a.abs().max(1.0),
+                        "hess ({r},{k}): {fd} vs {a}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn sparse_stage_problem_agrees_across_orderings() {
+    let settings = IpmSettings::default();
+    let mut p = problems::Pendulum::new(40);
+    let amd = solve_nlp(&p, &settings);
+    p.stage_ordering = true;
+    let staged = solve_nlp(&p, &settings);
+    assert_eq!(amd.status, SolveStatus::Solved, "{}", amd.stats.message);
+    assert_eq!(staged.status, SolveStatus::Solved);
+    assert!((amd.stats.objective - staged.stats.objective).abs() < 1e-9);
+    for (a, b) in amd.x.iter().zip(&staged.x) {
+        assert!((a - b).abs() < 1e-6);
+    }
+    // The torque limit is active somewhere.
+    let active = (0..p.nodes).filter(|&i| amd.z_lower[3 * i + 2] + amd.z_upper[3 * i + 2] > 1e-3);
+    assert!(active.count() > 0);
+}
+
+fn solve_nlp<P: Nlp>(p: &P, settings: &IpmSettings) -> Solution {
+    let mut ws = Workspace::new(p, settings).expect("workspace");
+    ws.solve(p, None)
+}
+
+mod alloc_count {
+    use std::alloc::{GlobalAlloc, Layout, System};
+    use std::cell::Cell;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    /// Counts allocations made by threads that switched counting on.
+    pub struct Counting;
+    pub static COUNT: AtomicUsize = AtomicUsize::new(0);
+    thread_local! {
+        pub static ON: Cell<bool> = const { Cell::new(false) };
+    }
+
+    unsafe impl GlobalAlloc for Counting {
+        unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+            if ON.with(|o| o.get()) {
+                COUNT.fetch_add(1, Ordering::Relaxed);
+            }
+            unsafe { System.alloc(layout) }
+        }
+        unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+            unsafe { System.dealloc(ptr, layout) }
+        }
+        unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+            if ON.with(|o| o.get()) {
+                COUNT.fetch_add(1, Ordering::Relaxed);
+            }
+            unsafe { System.realloc(ptr, layout, new_size) }
+        }
+    }
+
+    /// Allocations made by `f` on this thread (other test threads are not counted).
+    pub fn count<R>(f: impl FnOnce() -> R) -> (usize, R) {
+        ON.with(|o| o.set(true));
+        let before = COUNT.load(Ordering::SeqCst);
+        let r = f();
+        let after = COUNT.load(Ordering::SeqCst);
+        ON.with(|o| o.set(false));
+        (after - before, r)
+    }
+}
+
+#[global_allocator]
+static GLOBAL: alloc_count::Counting = alloc_count::Counting;
+
+/// The iteration does not allocate: a solve's allocations (the returned `Solution`) do
+/// not grow with the number of iterations.
+#[test]
+fn iterations_do_not_allocate() {
+    let p = problems::Pendulum::new(30);
+    let mut counts = Vec::new();
+    for max_iter in [2, 6] {
+        let settings = IpmSettings {
+            max_iter,
+            ..IpmSettings::default()
+        };
+        let mut ws = Workspace::new(&p, &settings).unwrap();
+        let (allocs, s) = alloc_count::count(|| ws.solve(&p, None));
+        assert_eq!(s.status, SolveStatus::MaxIterations);
+        assert_eq!(s.stats.iterations, max_iter);
+        counts.push(allocs);
+    }
+    assert_eq!(
+        counts[0], counts[1],
+        "allocations grow with iterations: {counts:?}"
+    );
+    // The counter works (x, lambda, z_lower, z_upper, message) and nothing else allocates.
+    assert!(counts[0] >= 4 && counts[0] <= 8, "{counts:?}");
 }

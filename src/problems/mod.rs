@@ -4,8 +4,10 @@
 
 mod dense;
 pub mod hs;
+mod pendulum;
 
 pub use dense::{tri, DenseNlp};
+pub use pendulum::Pendulum;
 
 const INF: f64 = f64::INFINITY;
 
