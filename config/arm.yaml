@@ -1,0 +1,36 @@
+# rioc configuration: the planar two-link arm of the pointing DOC
+# (numbers from shared/spec/arm-doc.md, after Table I of the RIOC paper).
+# The `arm`, `limits` and `costs` sections are read by rioc::arm::ArmConfig; other
+# top-level sections belong to other modules and are ignored there.
+
+# Planar arm in the sagittal plane: shoulder at the origin, x forward, y up, gravity -y.
+# q1: upper-arm angle from +x (counter-clockwise), q2: elbow angle relative to the upper arm.
+arm:
+  l1: 0.30      # upper arm length [m]
+  l2: 0.40      # forearm + hand length, elbow to fingertip [m]
+  m1: 2.0       # upper arm mass [kg]
+  m2: 1.6       # forearm + hand mass [kg]
+  lc1: 0.13     # upper arm centre of mass from the shoulder [m]
+  lc2: 0.19     # forearm centre of mass from the elbow [m]
+  i1: 0.0188    # upper arm inertia about its centre of mass [kg m^2]
+  i2: 0.0235    # forearm inertia about its centre of mass [kg m^2]
+  g: 9.81       # gravitational acceleration [m/s^2]
+
+# Bounds of the DOC, per joint [joint 1, joint 2].
+limits:
+  q_min: [-1.5708, 0.0]     # joint angle lower bounds [rad]
+  q_max: [3.1416, 2.618]    # joint angle upper bounds [rad]
+  tau_min: [-30.0, -20.0]   # joint torque lower bounds [N m]
+  tau_max: [30.0, 20.0]     # joint torque upper bounds [N m]
+
+# Normalisation scale of each raw cost term: the objective is sum_k w_k C_k / scale_k.
+# Defaults are the raw costs of the equal-weight optimum for q_init = (-1.4, 0.2),
+# x_bar = 0.55 m, tf = 1 s, N = 50. Units are those of the raw cost (dt * sum of squares).
+costs:
+  joint_velocity: 0.376       # dt sum |dq|^2 [rad^2/s]
+  joint_acceleration: 4.02    # dt sum |ddq|^2 [rad^2/s^3]
+  distance_to_bar: 0.0437     # dt sum (Px - x_bar)^2 [m^2 s]
+  ee_velocity: 0.238          # dt sum |fingertip velocity|^2 [m^2/s]
+  ee_acceleration: 2.72       # dt sum |fingertip acceleration|^2 [m^2/s^3]
+  torque: 27.8                # dt sum |tau|^2 [N^2 m^2 s]
+  power: 7.13                 # dt sum |dq * tau|^2 (element-wise) [W^2 s]

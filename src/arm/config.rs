@@ -1,0 +1,248 @@
+//! The arm's physical parameters, joint and torque limits and cost scales, read from the
+//! `arm`, `limits` and `costs` sections of `config/arm.yaml`.
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+use super::cost::{CostTerm, NUM_COSTS};
+
+/// Errors of loading or validating an arm configuration; every message names the field.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("cannot read arm config file {path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("invalid arm config YAML: {0}")]
+    Parse(#[from] serde_yaml::Error),
+    #[error("invalid arm config field `{field}`: {reason}")]
+    Invalid { field: String, reason: String },
+    #[error("in arm config file {path}: {source}")]
+    InFile {
+        path: PathBuf,
+        source: Box<ConfigError>,
+    },
+}
+
+/// Physical parameters of the planar two-link arm (SI units).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmParams {
+    /// Upper arm length (m).
+    pub l1: f64,
+    /// Forearm + hand length to the fingertip (m).
+    pub l2: f64,
+    /// Upper arm mass (kg).
+    pub m1: f64,
+    /// Forearm + hand mass (kg).
+    pub m2: f64,
+    /// Centre of mass of the upper arm from the shoulder (m).
+    pub lc1: f64,
+    /// Centre of mass of the forearm from the elbow (m).
+    pub lc2: f64,
+    /// Upper arm inertia about its centre of mass (kg m^2).
+    pub i1: f64,
+    /// Forearm inertia about its centre of mass (kg m^2).
+    pub i2: f64,
+    /// Gravitational acceleration (m/s^2), acting along -y.
+    pub g: f64,
+}
+
+/// Joint angle bounds (rad) and joint torque bounds (N m), per joint.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Limits {
+    pub q_min: [f64; 2],
+    pub q_max: [f64; 2],
+    pub tau_min: [f64; 2],
+    pub tau_max: [f64; 2],
+}
+
+/// Normalisation scale of each cost term, indexed like [`CostTerm::ALL`].
+///
+/// In YAML a map from cost name to scale; all seven names are required and unknown
+/// names are rejected.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CostScales(pub [f64; NUM_COSTS]);
+
+/// Everything about the arm that the DOC needs besides the movement itself.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ArmConfig {
+    pub arm: ArmParams,
+    pub limits: Limits,
+    pub costs: CostScales,
+}
+
+impl CostScales {
+    pub fn get(&self, k: CostTerm) -> f64 {
+        self.0[k as usize]
+    }
+}
+
+impl Serialize for CostScales {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = serializer.serialize_map(Some(NUM_COSTS))?;
+        for k in CostTerm::ALL {
+            map.serialize_entry(k.name(), &self.get(k))?;
+        }
+        map.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for CostScales {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        let map = BTreeMap::<String, f64>::deserialize(deserializer)?;
+        let mut scales = [f64::NAN; NUM_COSTS];
+        for (name, &value) in &map {
+            let k = CostTerm::from_name(name).ok_or_else(|| {
+                D::Error::custom(format!(
+                    "unknown cost name `{name}` (expected one of {})",
+                    NameList
+                ))
+            })?;
+            scales[k as usize] = value;
+        }
+        if let Some(k) = CostTerm::ALL
+            .into_iter()
+            .find(|k| !map.contains_key(k.name()))
+        {
+            return Err(D::Error::custom(format!(
+                "missing scale for cost `{}` (all of {} are required)",
+                k.name(),
+                NameList
+            )));
+        }
+        Ok(CostScales(scales))
+    }
+}
+
+/// Displays the comma-separated list of cost names.
+struct NameList;
+
+impl fmt::Display for NameList {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (i, k) in CostTerm::ALL.into_iter().enumerate() {
+            if i > 0 {
+                f.write_str(", ")?;
+            }
+            f.write_str(k.name())?;
+        }
+        Ok(())
+    }
+}
+
+fn invalid(field: impl Into<String>, reason: impl Into<String>) -> ConfigError {
+    ConfigError::Invalid {
+        field: field.into(),
+        reason: reason.into(),
+    }
+}
+
+fn check_positive(field: &str, value: f64) -> Result<(), ConfigError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(
+            field,
+            format!("must be positive and finite, got {value}"),
+        ))
+    }
+}
+
+fn check_interval(
+    name_lo: &str,
+    name_hi: &str,
+    lo: [f64; 2],
+    hi: [f64; 2],
+) -> Result<(), ConfigError> {
+    for j in 0..2 {
+        for (name, v) in [(name_lo, lo[j]), (name_hi, hi[j])] {
+            if !v.is_finite() {
+                return Err(invalid(
+                    format!("{name}[{j}]"),
+                    format!("must be finite, got {v}"),
+                ));
+            }
+        }
+        if lo[j] >= hi[j] {
+            return Err(invalid(
+                format!("{name_lo}[{j}]"),
+                format!("must be below {name_hi}[{j}], got {} >= {}", lo[j], hi[j]),
+            ));
+        }
+    }
+    Ok(())
+}
+
+impl ArmConfig {
+    /// Checks physical plausibility: positive finite lengths, masses, inertias, gravity
+    /// and scales, centres of mass within their links, finite nonempty limit intervals.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let a = &self.arm;
+        for (field, v) in [
+            ("arm.l1", a.l1),
+            ("arm.l2", a.l2),
+            ("arm.m1", a.m1),
+            ("arm.m2", a.m2),
+            ("arm.lc1", a.lc1),
+            ("arm.lc2", a.lc2),
+            ("arm.i1", a.i1),
+            ("arm.i2", a.i2),
+            ("arm.g", a.g),
+        ] {
+            check_positive(field, v)?;
+        }
+        for (field, lc, l) in [("arm.lc1", a.lc1, a.l1), ("arm.lc2", a.lc2, a.l2)] {
+            if lc > l {
+                return Err(invalid(
+                    field,
+                    format!("centre of mass {lc} m lies beyond the link length {l} m"),
+                ));
+            }
+        }
+        let lim = &self.limits;
+        check_interval("limits.q_min", "limits.q_max", lim.q_min, lim.q_max)?;
+        check_interval("limits.tau_min", "limits.tau_max", lim.tau_min, lim.tau_max)?;
+        for k in CostTerm::ALL {
+            check_positive(&format!("costs.{}", k.name()), self.costs.get(k))?;
+        }
+        Ok(())
+    }
+
+    /// Parses the `arm`, `limits` and `costs` sections of a YAML document (other
+    /// top-level sections are ignored) and validates them.
+    pub fn from_yaml_str(s: &str) -> Result<ArmConfig, ConfigError> {
+        let config: ArmConfig = serde_yaml::from_str(s)?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Reads and validates a configuration file; errors name the file.
+    pub fn load(path: &Path) -> Result<ArmConfig, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_yaml_str(&text).map_err(|e| ConfigError::InFile {
+            path: path.to_path_buf(),
+            source: Box::new(e),
+        })
+    }
+}
+
+impl Default for ArmConfig {
+    /// The defaults of `config/arm.yaml` (embedded at compile time, so that file stays the
+    /// single source of the numbers).
+    fn default() -> Self {
+        Self::from_yaml_str(DEFAULT_YAML).expect("config/arm.yaml is valid (tested in arm_config)")
+    }
+}
+
+/// The text of `config/arm.yaml`.
+pub const DEFAULT_YAML: &str = include_str!("../../config/arm.yaml");

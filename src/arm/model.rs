@@ -1,0 +1,409 @@
+//! Kinematics and rigid-body dynamics of the planar two-link arm, with exact first and
+//! second derivatives.
+//!
+//! Fingertip `P(q) = l1 e(q1) + l2 e(q1 + q2)` with `e(t) = (cos t, sin t)`. Its velocity
+//! `J dq` and acceleration `J a + Jdot dq` share one form: a sum over the links of
+//! `l_j R(theta_j) w_j(omega_j, alpha_j)` where `theta_j, omega_j, alpha_j` are the absolute
+//! angle, angular velocity and acceleration of link j and `w` is `(1, 0)`, `(0, omega)` or
+//! `(-omega^2, alpha)`. [`ArmModel::tip_jacobian`] and [`ArmModel::tip_weighted_hessian`]
+//! differentiate that form once for all three.
+//!
+//! Forward dynamics `FD = M(q)^-1 b` with `b = tau - c(q, dq) - G(q)`; `M` depends on `q2`
+//! only, which keeps the Hessian of `lambda^T FD` short (see
+//! [`ArmModel::forward_dynamics_hessian`]).
+
+use nalgebra::{Matrix2, Matrix6, SMatrix, Vector2, Vector6};
+
+use super::config::ArmParams;
+
+/// 2 x 6 matrix: derivative of a planar quantity with respect to `(q, dq, tau)` or `(q, dq, a)`.
+pub type Matrix2x6 = SMatrix<f64, 2, 6>;
+
+/// Sines and cosines of a joint configuration, computed once per node.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Posture {
+    pub s1: f64,
+    pub c1: f64,
+    pub s2: f64,
+    pub c2: f64,
+    pub s12: f64,
+    pub c12: f64,
+}
+
+impl Posture {
+    pub fn new(q: [f64; 2]) -> Self {
+        let (s1, c1) = q[0].sin_cos();
+        let (s2, c2) = q[1].sin_cos();
+        let (s12, c12) = (q[0] + q[1]).sin_cos();
+        Posture {
+            s1,
+            c1,
+            s2,
+            c2,
+            s12,
+            c12,
+        }
+    }
+}
+
+/// Which time derivative of the fingertip position a tip quantity is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TipOrder {
+    /// `P(q)`.
+    Position,
+    /// `J(q) dq`.
+    Velocity,
+    /// `J(q) a + Jdot(q, dq) dq`.
+    Acceleration,
+}
+
+/// Per-link `w(omega, alpha)` of a tip quantity and its nonzero derivatives.
+struct LinkForm {
+    w: Vector2<f64>,
+    w_omega: Vector2<f64>,
+    w_omega2: Vector2<f64>,
+    w_alpha: Vector2<f64>,
+}
+
+impl TipOrder {
+    fn link_form(self, omega: f64, alpha: f64) -> LinkForm {
+        let zero = Vector2::zeros();
+        match self {
+            TipOrder::Position => LinkForm {
+                w: Vector2::new(1.0, 0.0),
+                w_omega: zero,
+                w_omega2: zero,
+                w_alpha: zero,
+            },
+            TipOrder::Velocity => LinkForm {
+                w: Vector2::new(0.0, omega),
+                w_omega: Vector2::new(0.0, 1.0),
+                w_omega2: zero,
+                w_alpha: zero,
+            },
+            TipOrder::Acceleration => LinkForm {
+                w: Vector2::new(-omega * omega, alpha),
+                w_omega: Vector2::new(-2.0 * omega, 0.0),
+                w_omega2: Vector2::new(-2.0, 0.0),
+                w_alpha: Vector2::new(0.0, 1.0),
+            },
+        }
+    }
+}
+
+/// `S v`: rotation of v by +90 degrees (`dR/dtheta = R S`).
+fn perp(v: Vector2<f64>) -> Vector2<f64> {
+    Vector2::new(-v.y, v.x)
+}
+
+/// `R(theta) v` with `R` given by (cos, sin).
+fn rotate(c: f64, s: f64, v: Vector2<f64>) -> Vector2<f64> {
+    Vector2::new(c * v.x - s * v.y, s * v.x + c * v.y)
+}
+
+/// The arm as an immutable model: the parameters folded into the constants of `M`, `c`, `G`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArmModel {
+    params: ArmParams,
+    /// `M11 = a + 2 b cos q2`, `M12 = d + b cos q2`, `M22 = d`, `h = b sin q2`.
+    a: f64,
+    b: f64,
+    d: f64,
+    /// `G1 = g1 cos q1 + g2 cos(q1 + q2)`, `G2 = g2 cos(q1 + q2)`.
+    g1: f64,
+    g2: f64,
+}
+
+impl ArmModel {
+    pub fn new(p: &ArmParams) -> Self {
+        ArmModel {
+            params: *p,
+            a: p.i1 + p.i2 + p.m1 * p.lc1 * p.lc1 + p.m2 * (p.l1 * p.l1 + p.lc2 * p.lc2),
+            b: p.m2 * p.l1 * p.lc2,
+            d: p.i2 + p.m2 * p.lc2 * p.lc2,
+            g1: (p.m1 * p.lc1 + p.m2 * p.l1) * p.g,
+            g2: p.m2 * p.lc2 * p.g,
+        }
+    }
+
+    pub fn params(&self) -> &ArmParams {
+        &self.params
+    }
+
+    /// Fingertip position `P(q)`.
+    pub fn fingertip(&self, q: [f64; 2]) -> Vector2<f64> {
+        let p = Posture::new(q);
+        let (l1, l2) = (self.params.l1, self.params.l2);
+        Vector2::new(l1 * p.c1 + l2 * p.c12, l1 * p.s1 + l2 * p.s12)
+    }
+
+    /// Fingertip Jacobian `J(q) = dP/dq`.
+    pub fn jacobian(&self, q: [f64; 2]) -> Matrix2<f64> {
+        let p = Posture::new(q);
+        let (l1, l2) = (self.params.l1, self.params.l2);
+        Matrix2::new(
+            -l1 * p.s1 - l2 * p.s12,
+            -l2 * p.s12,
+            l1 * p.c1 + l2 * p.c12,
+            l2 * p.c12,
+        )
+    }
+
+    /// `Jdot(q, dq) dq`, the velocity-product part of the fingertip acceleration.
+    pub fn jdot_dq(&self, q: [f64; 2], dq: [f64; 2]) -> Vector2<f64> {
+        self.tip(&Posture::new(q), TipOrder::Acceleration, dq, [0.0; 2])
+    }
+
+    /// A tip quantity (position, velocity or acceleration) at a posture.
+    pub fn tip(&self, p: &Posture, order: TipOrder, dq: [f64; 2], a: [f64; 2]) -> Vector2<f64> {
+        let omega = [dq[0], dq[0] + dq[1]];
+        let alpha = [a[0], a[0] + a[1]];
+        let links = [(p.c1, p.s1, self.params.l1), (p.c12, p.s12, self.params.l2)];
+        let mut v = Vector2::zeros();
+        for (j, &(c, s, l)) in links.iter().enumerate() {
+            v += l * rotate(c, s, order.link_form(omega[j], alpha[j]).w);
+        }
+        v
+    }
+
+    /// A tip quantity and its 2 x 6 Jacobian with respect to `z = (q, dq, a)`.
+    pub fn tip_jacobian(
+        &self,
+        p: &Posture,
+        order: TipOrder,
+        dq: [f64; 2],
+        a: [f64; 2],
+    ) -> (Vector2<f64>, Matrix2x6) {
+        let omega = [dq[0], dq[0] + dq[1]];
+        let alpha = [a[0], a[0] + a[1]];
+        let links = [(p.c1, p.s1, self.params.l1), (p.c12, p.s12, self.params.l2)];
+        let mut v = Vector2::zeros();
+        let mut jac = Matrix2x6::zeros();
+        for (j, &(c, s, l)) in links.iter().enumerate() {
+            let f = order.link_form(omega[j], alpha[j]);
+            v += l * rotate(c, s, f.w);
+            // Link-coordinate derivatives with respect to (theta_j, omega_j, alpha_j).
+            let dlink = [
+                l * rotate(c, s, perp(f.w)),
+                l * rotate(c, s, f.w_omega),
+                l * rotate(c, s, f.w_alpha),
+            ];
+            // theta_j = sum_{k <= j} q_k (and likewise omega, alpha): link j feeds the
+            // columns of joints k <= j.
+            for (t, d) in dlink.iter().enumerate() {
+                for k in 0..=j {
+                    let mut col = jac.column_mut(2 * t + k);
+                    col += *d;
+                }
+            }
+        }
+        (v, jac)
+    }
+
+    /// Hessian (6 x 6, in `z = (q, dq, a)`) of `rho^T tip(z)` for a fixed 2-vector `rho`.
+    pub fn tip_weighted_hessian(
+        &self,
+        p: &Posture,
+        order: TipOrder,
+        dq: [f64; 2],
+        a: [f64; 2],
+        rho: Vector2<f64>,
+    ) -> Matrix6<f64> {
+        let omega = [dq[0], dq[0] + dq[1]];
+        let alpha = [a[0], a[0] + a[1]];
+        let links = [(p.c1, p.s1, self.params.l1), (p.c12, p.s12, self.params.l2)];
+        let mut h = Matrix6::zeros();
+        for (j, &(c, s, l)) in links.iter().enumerate() {
+            let f = order.link_form(omega[j], alpha[j]);
+            // rho in the link frame: rho^T R w = u^T w.
+            let u = Vector2::new(c * rho.x + s * rho.y, -s * rho.x + c * rho.y);
+            // (theta, omega, alpha) link Hessian; omega-alpha and alpha-alpha vanish.
+            let tt = -l * u.dot(&f.w);
+            let to = l * u.dot(&perp(f.w_omega));
+            let ta = l * u.dot(&perp(f.w_alpha));
+            let oo = l * u.dot(&f.w_omega2);
+            let link = [[tt, to, ta], [to, oo, 0.0], [ta, 0.0, 0.0]];
+            for (t1, row) in link.iter().enumerate() {
+                for (t2, &v) in row.iter().enumerate() {
+                    if v == 0.0 {
+                        continue;
+                    }
+                    for k1 in 0..=j {
+                        for k2 in 0..=j {
+                            h[(2 * t1 + k1, 2 * t2 + k2)] += v;
+                        }
+                    }
+                }
+            }
+        }
+        h
+    }
+
+    /// Mass matrix `M(q)` (depends on `q2` only).
+    pub fn mass_matrix(&self, q: [f64; 2]) -> Matrix2<f64> {
+        self.mass_at(q[1].cos())
+    }
+
+    fn mass_at(&self, c2: f64) -> Matrix2<f64> {
+        let m12 = self.d + self.b * c2;
+        Matrix2::new(self.a + 2.0 * self.b * c2, m12, m12, self.d)
+    }
+
+    /// Coriolis and centrifugal torques `c(q, dq)`.
+    pub fn coriolis(&self, q: [f64; 2], dq: [f64; 2]) -> Vector2<f64> {
+        let h = self.b * q[1].sin();
+        Vector2::new(-h * dq[1] * (2.0 * dq[0] + dq[1]), h * dq[0] * dq[0])
+    }
+
+    /// Gravity torques `G(q)`.
+    pub fn gravity(&self, q: [f64; 2]) -> Vector2<f64> {
+        self.gravity_at(&Posture::new(q))
+    }
+
+    fn gravity_at(&self, p: &Posture) -> Vector2<f64> {
+        Vector2::new(self.g1 * p.c1 + self.g2 * p.c12, self.g2 * p.c12)
+    }
+
+    /// `b = tau - c - G`.
+    fn bias_at(&self, p: &Posture, dq: [f64; 2], tau: [f64; 2]) -> Vector2<f64> {
+        let h = self.b * p.s2;
+        let c = Vector2::new(-h * dq[1] * (2.0 * dq[0] + dq[1]), h * dq[0] * dq[0]);
+        Vector2::new(tau[0], tau[1]) - c - self.gravity_at(p)
+    }
+
+    /// Forward dynamics `ddq = M^-1 (tau - c - G)`.
+    pub fn forward_dynamics(&self, q: [f64; 2], dq: [f64; 2], tau: [f64; 2]) -> Vector2<f64> {
+        self.forward_dynamics_at(&Posture::new(q), dq, tau)
+    }
+
+    pub fn forward_dynamics_at(&self, p: &Posture, dq: [f64; 2], tau: [f64; 2]) -> Vector2<f64> {
+        solve2(&self.mass_at(p.c2), self.bias_at(p, dq, tau))
+    }
+
+    /// Jacobian (2 x 6) of `b = tau - c - G` with respect to `z = (q, dq, tau)`.
+    fn bias_jacobian(&self, p: &Posture, dq: [f64; 2]) -> Matrix2x6 {
+        let (h, hp) = (self.b * p.s2, self.b * p.c2);
+        let g12 = self.g2 * p.s12;
+        let mut jb = Matrix2x6::zeros();
+        // -dG/dq1, -dG/dq2 - dc/dq2
+        jb[(0, 0)] = self.g1 * p.s1 + g12;
+        jb[(1, 0)] = g12;
+        jb[(0, 1)] = g12 + hp * dq[1] * (2.0 * dq[0] + dq[1]);
+        jb[(1, 1)] = g12 - hp * dq[0] * dq[0];
+        // -dc/ddq
+        jb[(0, 2)] = 2.0 * h * dq[1];
+        jb[(1, 2)] = -2.0 * h * dq[0];
+        jb[(0, 3)] = 2.0 * h * (dq[0] + dq[1]);
+        jb[(1, 3)] = 0.0;
+        jb[(0, 4)] = 1.0;
+        jb[(1, 5)] = 1.0;
+        jb
+    }
+
+    /// `FD(q, dq, tau)` and its 2 x 6 Jacobian with respect to `(q, dq, tau)`.
+    pub fn forward_dynamics_jacobian(
+        &self,
+        q: [f64; 2],
+        dq: [f64; 2],
+        tau: [f64; 2],
+    ) -> (Vector2<f64>, Matrix2x6) {
+        self.forward_dynamics_jacobian_at(&Posture::new(q), dq, tau)
+    }
+
+    pub fn forward_dynamics_jacobian_at(
+        &self,
+        p: &Posture,
+        dq: [f64; 2],
+        tau: [f64; 2],
+    ) -> (Vector2<f64>, Matrix2x6) {
+        let m = self.mass_at(p.c2);
+        let ddq = solve2(&m, self.bias_at(p, dq, tau));
+        let mut rhs = self.bias_jacobian(p, dq);
+        // dFD/dq2 = M^-1 (db/dq2 - M' ddq)
+        let mp = self.mass_derivative(p.s2);
+        let col = rhs.column(1) - mp * ddq;
+        rhs.set_column(1, &col);
+        let minv = inverse2(&m);
+        (ddq, minv * rhs)
+    }
+
+    fn mass_derivative(&self, s2: f64) -> Matrix2<f64> {
+        let bs = self.b * s2;
+        Matrix2::new(-2.0 * bs, -bs, -bs, 0.0)
+    }
+
+    /// Hessian (6 x 6 in `(q, dq, tau)`) of `lambda^T FD(q, dq, tau)`.
+    ///
+    /// With `mu = M^-1 lambda` (a function of `q2`), `lambda^T FD = mu^T b`, so
+    /// `H = mu^T b_zz + e2 (b_z^T mu')^T + (b_z^T mu') e2^T + e2 e2^T mu''^T b` where e2
+    /// selects `q2`, `mu' = -M^-1 M' mu` and `mu'' = -M^-1 (M'' mu + 2 M' mu')`.
+    pub fn forward_dynamics_hessian(
+        &self,
+        q: [f64; 2],
+        dq: [f64; 2],
+        tau: [f64; 2],
+        lambda: Vector2<f64>,
+    ) -> Matrix6<f64> {
+        self.forward_dynamics_hessian_at(&Posture::new(q), dq, tau, lambda)
+    }
+
+    pub fn forward_dynamics_hessian_at(
+        &self,
+        p: &Posture,
+        dq: [f64; 2],
+        tau: [f64; 2],
+        lambda: Vector2<f64>,
+    ) -> Matrix6<f64> {
+        let minv = inverse2(&self.mass_at(p.c2));
+        let mp = self.mass_derivative(p.s2);
+        let bc = self.b * p.c2;
+        let mpp = Matrix2::new(-2.0 * bc, -bc, -bc, 0.0);
+        let mu = minv * lambda;
+        let mu1 = -(minv * (mp * mu));
+        let mu2 = -(minv * (mpp * mu + 2.0 * (mp * mu1)));
+
+        let mut h = Matrix6::zeros();
+        // mu^T b_zz = -(hess of phi_c + phi_G), phi_c = mu^T c = h(q2) p(dq),
+        // phi_G = mu^T G = A cos q1 + B cos(q1 + q2) with mu frozen.
+        let (hh, hp, hpp) = (self.b * p.s2, bc, -self.b * p.s2);
+        let pv = -mu.x * dq[1] * (2.0 * dq[0] + dq[1]) + mu.y * dq[0] * dq[0];
+        let p1 = 2.0 * mu.y * dq[0] - 2.0 * mu.x * dq[1];
+        let p2 = -2.0 * mu.x * (dq[0] + dq[1]);
+        let big_a = mu.x * self.g1;
+        let big_b = (mu.x + mu.y) * self.g2;
+        let sym = |h: &mut Matrix6<f64>, i: usize, j: usize, v: f64| {
+            h[(i, j)] += v;
+            if i != j {
+                h[(j, i)] += v;
+            }
+        };
+        sym(&mut h, 1, 1, -hpp * pv);
+        sym(&mut h, 1, 2, -hp * p1);
+        sym(&mut h, 1, 3, -hp * p2);
+        sym(&mut h, 2, 2, -hh * 2.0 * mu.y);
+        sym(&mut h, 2, 3, hh * 2.0 * mu.x);
+        sym(&mut h, 3, 3, hh * 2.0 * mu.x);
+        sym(&mut h, 0, 0, big_a * p.c1 + big_b * p.c12);
+        sym(&mut h, 0, 1, big_b * p.c12);
+        sym(&mut h, 1, 1, big_b * p.c12);
+
+        let jb = self.bias_jacobian(p, dq);
+        let r: Vector6<f64> = jb.transpose() * mu1;
+        for k in 0..6 {
+            sym(&mut h, 1, k, r[k]);
+        }
+        // The loop adds r_1 to (1, 1) once; the formula has it twice (e2 r^T + r e2^T).
+        h[(1, 1)] += r[1] + mu2.dot(&self.bias_at(p, dq, tau));
+        h
+    }
+}
+
+/// Inverse of a 2 x 2 matrix; `M` is symmetric positive definite for validated parameters.
+fn inverse2(m: &Matrix2<f64>) -> Matrix2<f64> {
+    let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
+    Matrix2::new(m[(1, 1)], -m[(0, 1)], -m[(1, 0)], m[(0, 0)]) / det
+}
+
+fn solve2(m: &Matrix2<f64>, v: Vector2<f64>) -> Vector2<f64> {
+    inverse2(m) * v
+}

@@ -1,0 +1,224 @@
+//! The [`Nlp`] implementation of [`ArmDoc`]: objective `sum_k w_k C_k / scale_k`, the
+//! multiple-shooting constraints of [`super::layout`] and their exact derivatives,
+//! assembled from per-interval local ones without allocation.
+
+use nalgebra::Vector2;
+
+use super::cost::{LocalGrad, LocalHess, LOCAL, L_DQ, L_TAU};
+use super::doc::ArmDoc;
+use super::layout::{FINAL_HESSIAN, INTERVAL_HESSIAN};
+use super::model::TipOrder;
+use crate::nlp::{Nlp, SparsityPattern};
+
+impl ArmDoc {
+    /// Local objective gradient (and Hessian, scaled by `obj_factor`) of block i.
+    fn local_objective(
+        &self,
+        x: &[f64],
+        i: usize,
+        obj_factor: f64,
+        grad: &mut LocalGrad,
+        mut hess: Option<&mut LocalHess>,
+    ) {
+        let loc = self.local(x, i);
+        for k in self.terms_at(i) {
+            let coef = obj_factor * self.coef[k.index()];
+            if coef != 0.0 {
+                k.add_derivatives(
+                    &self.model,
+                    &loc,
+                    &self.ctx,
+                    coef,
+                    grad,
+                    hess.as_deref_mut(),
+                );
+            }
+        }
+    }
+}
+
+impl Nlp for ArmDoc {
+    fn num_variables(&self) -> usize {
+        self.layout.num_variables()
+    }
+
+    fn num_constraints(&self) -> usize {
+        self.layout.num_constraints()
+    }
+
+    fn bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        let l = &self.layout;
+        let lim = &self.config.limits;
+        lower.fill(f64::NEG_INFINITY);
+        upper.fill(f64::INFINITY);
+        for i in 0..=l.intervals {
+            for k in 0..2 {
+                lower[l.q(i) + k] = lim.q_min[k];
+                upper[l.q(i) + k] = lim.q_max[k];
+                if i < l.intervals {
+                    lower[l.tau(i) + k] = lim.tau_min[k];
+                    upper[l.tau(i) + k] = lim.tau_max[k];
+                }
+            }
+        }
+    }
+
+    /// `q_i = q_init`, `dq_i = 0`, `tau_i = 0`.
+    fn initial_point(&self, x: &mut [f64]) {
+        x.fill(0.0);
+        for i in 0..=self.layout.intervals {
+            let at = self.layout.q(i);
+            x[at..at + 2].copy_from_slice(&self.spec.q_init);
+        }
+    }
+
+    fn eval_objective(&self, x: &[f64]) -> f64 {
+        let mut f = 0.0;
+        for i in 0..=self.layout.intervals {
+            let loc = self.local(x, i);
+            for k in self.terms_at(i) {
+                let coef = self.coef[k.index()];
+                if coef != 0.0 {
+                    f += coef * k.value(&self.model, &loc, &self.ctx);
+                }
+            }
+        }
+        f
+    }
+
+    fn eval_gradient(&self, x: &[f64], grad: &mut [f64]) {
+        grad.fill(0.0);
+        for i in 0..=self.layout.intervals {
+            let mut g: LocalGrad = [0.0; LOCAL];
+            self.local_objective(x, i, 1.0, &mut g, None);
+            self.scatter_gradient(i, &g, grad);
+        }
+    }
+
+    fn eval_constraints(&self, x: &[f64], c: &mut [f64]) {
+        let l = &self.layout;
+        let dt = self.ctx.dt;
+        for k in 0..2 {
+            c[k] = x[l.q(0) + k] - self.spec.q_init[k];
+            c[2 + k] = x[l.dq(0) + k];
+        }
+        for i in 0..l.intervals {
+            let loc = self.local(x, i);
+            let ddq = self.model.forward_dynamics_at(&loc.pose, loc.dq, loc.tau);
+            for k in 0..2 {
+                c[l.row_dyn_q(i) + k] = x[l.q(i + 1) + k] - loc.q[k] - dt * loc.dq[k];
+                c[l.row_dyn_dq(i) + k] = loc.dq_next[k] - loc.dq[k] - dt * ddq[k];
+            }
+        }
+        let last = l.intervals;
+        if let Some(row) = l.row_final_dq() {
+            for k in 0..2 {
+                c[row + k] = x[l.dq(last) + k];
+            }
+        }
+        let q_n = [x[l.q(last)], x[l.q(last) + 1]];
+        c[l.row_final_px()] = self.model.fingertip(q_n).x - self.spec.bar_x;
+    }
+
+    fn jacobian_pattern(&self) -> SparsityPattern {
+        self.jac_pattern.clone()
+    }
+
+    /// Values in the order of [`super::layout::Layout::jacobian_pattern`].
+    fn eval_jacobian(&self, x: &[f64], values: &mut [f64]) {
+        let l = &self.layout;
+        let dt = self.ctx.dt;
+        let mut at = 0;
+        let mut put = |v: f64| {
+            values[at] = v;
+            at += 1;
+        };
+        for _ in 0..4 {
+            put(1.0);
+        }
+        for i in 0..l.intervals {
+            let loc = self.local(x, i);
+            for _ in 0..2 {
+                put(1.0);
+                put(-1.0);
+                put(-dt);
+            }
+            let (_, jfd) = self
+                .model
+                .forward_dynamics_jacobian_at(&loc.pose, loc.dq, loc.tau);
+            for k in 0..2 {
+                for col in 0..6 {
+                    let identity = if col == L_DQ + k { 1.0 } else { 0.0 };
+                    put(-identity - dt * jfd[(k, col)]);
+                }
+                put(1.0);
+            }
+        }
+        if l.row_final_dq().is_some() {
+            put(1.0);
+            put(1.0);
+        }
+        let loc = self.local(x, l.intervals);
+        let (_, jp) = self
+            .model
+            .tip_jacobian(&loc.pose, TipOrder::Position, [0.0; 2], [0.0; 2]);
+        put(jp[(0, 0)]);
+        put(jp[(0, 1)]);
+        debug_assert_eq!(at, self.jac_pattern.nnz());
+    }
+
+    fn hessian_pattern(&self) -> SparsityPattern {
+        self.hess_pattern.clone()
+    }
+
+    /// Values in the order of [`super::layout::Layout::hessian_pattern`].
+    fn eval_hessian(&self, x: &[f64], obj_factor: f64, lambda: &[f64], values: &mut [f64]) {
+        let l = &self.layout;
+        let dt = self.ctx.dt;
+        let mut at = 0;
+        for i in 0..l.intervals {
+            let mut g: LocalGrad = [0.0; LOCAL];
+            let mut h: LocalHess = [[0.0; LOCAL]; LOCAL];
+            self.local_objective(x, i, obj_factor, &mut g, Some(&mut h));
+            // The velocity rows are dq' - dq - dt FD: their Hessian is that of
+            // (-dt lambda)^T FD over (q_i, dq_i, tau_i).
+            let row = l.row_dyn_dq(i);
+            let lam = Vector2::new(-dt * lambda[row], -dt * lambda[row + 1]);
+            let loc = self.local(x, i);
+            let hfd = self
+                .model
+                .forward_dynamics_hessian_at(&loc.pose, loc.dq, loc.tau, lam);
+            for r in 0..L_TAU + 2 {
+                for c in 0..L_TAU + 2 {
+                    h[r][c] += hfd[(r, c)];
+                }
+            }
+            for &(r, c) in &INTERVAL_HESSIAN {
+                values[at] = h[r][c];
+                at += 1;
+            }
+        }
+        let mut g: LocalGrad = [0.0; LOCAL];
+        let mut h: LocalHess = [[0.0; LOCAL]; LOCAL];
+        self.local_objective(x, l.intervals, obj_factor, &mut g, Some(&mut h));
+        let loc = self.local(x, l.intervals);
+        let rho = Vector2::new(lambda[l.row_final_px()], 0.0);
+        let hp =
+            self.model
+                .tip_weighted_hessian(&loc.pose, TipOrder::Position, [0.0; 2], [0.0; 2], rho);
+        for r in 0..2 {
+            for c in 0..2 {
+                h[r][c] += hp[(r, c)];
+            }
+        }
+        for &(r, c) in &FINAL_HESSIAN {
+            values[at] = h[r][c];
+            at += 1;
+        }
+        debug_assert_eq!(at, self.hess_pattern.nnz());
+    }
+
+    fn kkt_ordering(&self) -> Option<Vec<usize>> {
+        Some(self.layout.kkt_ordering())
+    }
+}
