@@ -234,7 +234,9 @@ impl CostTerm {
             CostTerm::DistanceToBar => {
                 let (p, jz) = model.tip_jacobian(&loc.pose, TipOrder::Position, [0.0; 2], [0.0; 2]);
                 let r = Vector2::new(p.x - ctx.x_bar, 0.0);
-                let jr = jz.fixed_view::<2, 2>(0, 0).into_owned();
+                // Only the x row: the residual is scalar, (Px - x_bar, 0).
+                let mut jr = jz.fixed_view::<2, 2>(0, 0).into_owned();
+                jr.row_mut(1).fill(0.0);
                 let hr = hess.as_ref().map(|_| {
                     model
                         .tip_weighted_hessian(&loc.pose, TipOrder::Position, [0.0; 2], [0.0; 2], r)

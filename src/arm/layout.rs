@@ -3,7 +3,7 @@
 //! Variables (n = 6N + 4), stage-wise:
 //! `x = [q_0, dq_0, tau_0, q_1, dq_1, tau_1, ..., q_{N-1}, dq_{N-1}, tau_{N-1}, q_N, dq_N]`.
 //!
-//! Constraints (m = 4N + 5 with final rest, 4N + 3 without), in this order:
+//! Constraints (m = 4N + 7 with final rest, 4N + 5 without), in this order:
 //! | rows | constraint |
 //! |---|---|
 //! | 0, 1 | `q_0 - q_init` |
@@ -90,7 +90,7 @@ impl Layout {
     }
 
     pub fn num_constraints(&self) -> usize {
-        4 * self.intervals + 5 - if self.final_rest { 0 } else { 2 }
+        4 * self.intervals + 7 - if self.final_rest { 0 } else { 2 }
     }
 
     /// Index of `q_i` (i = 0..=N) in x; `q_i[k]` is at `q(i) + k`.
