@@ -14,6 +14,11 @@
 
 use crate::nlp::SparsityPattern;
 
+pub mod banded;
+pub mod ordering;
+
+pub use banded::BandedLdlt;
+
 /// Numbers of positive, negative and zero pivots of a factorisation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Inertia {
@@ -31,6 +36,19 @@ pub enum KktError {
     Breakdown { index: usize },
     #[error("KKT solver used before symbolic analysis")]
     NotAnalyzed,
+    #[error("KKT solve requested without a successful factorisation (singular last factor)")]
+    NotFactored,
+    #[error("KKT matrix has {got} rows/entries where the analysed pattern has {expected}")]
+    PatternMismatch { got: usize, expected: usize },
+    #[error("KKT right-hand side has length {got}, expected {expected} ({nrhs} columns of {dim})")]
+    RhsLength {
+        got: usize,
+        expected: usize,
+        nrhs: usize,
+        dim: usize,
+    },
+    #[error("KKT symbolic analysis failed: {reason}")]
+    Analysis { reason: String },
 }
 
 /// Which factorisation back end the IPM uses.
