@@ -13,18 +13,19 @@
 //! matrices"). An indefinite K whose leading minors in the chosen order are nonzero
 //! factors too; the inertia is then read off the signs of D (Sylvester's law).
 //!
-//! Algorithm (row-oriented, "bordering"): for each row i, for `j = f(i)..i`,
-//! `t_ij = K_ij - sum_{k = max(f(i), f(j))}^{j-1} t_ik L_jk` with `t_ik = L_ik d_k`, then
-//! `L_ij = t_ij / d_j` and `d_i = K_ii - sum_j t_ij L_ij`. Both operands of every dot
-//! product are contiguous pieces of two stored rows.
+//! Storage: row `i` keeps columns `f(i)..=i` contiguously (diagonal last), with `f` made
+//! nondecreasing so that column j of the factor lives in the contiguous rows
+//! `j+1..=last(j)`. Algorithm (right-looking): for each pivot j, read `d_j`, gather the
+//! column `t_kj` (k in `j+1..=last(j)`), store `L_kj = t_kj / d_j`, and update the trailing
+//! rows `K_ik -= L_ij t_kj` for `j < k <= i <= last(j)`: each row update is a short
+//! contiguous axpy, with no floating-point reduction chain, so it pipelines.
 //!
-//! Cost with row widths `w_i = i - f(i)`: the factorisation does
-//! `sum_i sum_{j=f(i)}^{i-1} (j - max(f(i), f(j)))` multiply-adds (at most
-//! `sum_i w_i (w_i - 1) / 2`, for a uniform half-bandwidth b about `dim b^2 / 2`) plus
-//! `2 w_i` for the scaling of row i; one solve does `2 sum_i w_i` multiply-adds plus `dim`
+//! Cost with column heights `b_j = last(j) - j`: one factorisation does
+//! `sum_j (b_j (b_j + 1) / 2 + b_j)` multiply-adds (for a uniform half-bandwidth b about
+//! `dim b^2 / 2`); one solve does `2 sum_i (i - f(i))` multiply-adds plus `dim`
 //! multiplications. [`BandedLdlt::factor_flops`] gives the exact count after analysis. For
-//! the arm DOC at N = 50 (dim 511) this is of the order of 10^4 multiply-adds, against
-//! ~10^5 for a general supernodal code with its indexing overhead.
+//! the arm DOC at N = 50 (dim 511) this is a few 10^4 multiply-adds with no index
+//! indirection in the inner loop.
 
 use super::ordering::{envelope_first, inverse, reverse_cuthill_mckee};
 use super::{Inertia, KktError, KktMatrix, KktSolver};
@@ -44,16 +45,25 @@ struct Analysed {
     dim: usize,
     /// `perm[k]` = original index eliminated k-th.
     perm: Vec<usize>,
-    /// First stored column of permuted row k.
+    /// First stored column of permuted row k, made nondecreasing in k (so that column j
+    /// of L is stored in the contiguous rows `j+1..=last[j]`).
     first: Vec<usize>,
+    /// Last row whose envelope reaches column j.
+    last: Vec<usize>,
     /// Row k occupies `env[row_start[k]..row_start[k + 1]]`, columns `first[k]..=k`,
     /// the diagonal last.
     row_start: Vec<usize>,
+    /// `base[i] = row_start[i] - first[i]`: entry (i, k) is `env[base[i] + k]`.
+    base: Vec<usize>,
     /// Position in `env` of every stored value of the analysed [`KktMatrix`].
     slot: Vec<usize>,
     /// Factor storage: strictly lower part holds L, the diagonal position holds d.
     env: Vec<f64>,
     inv_d: Vec<f64>,
+    /// Running `|K_ii| + sum |updates of K_ii|` for the cancellation test of pivot i.
+    magnitude: Vec<f64>,
+    /// One column `t_kj = L_kj d_j` of the current pivot (factor) / one rhs (solve).
+    column: Vec<f64>,
     work: Vec<f64>,
     factored: bool,
 }
@@ -78,15 +88,12 @@ impl BandedLdlt {
     /// Exact number of multiply-adds of one numeric factorisation, after analysis.
     pub fn factor_flops(&self) -> Option<usize> {
         let s = self.state.as_ref()?;
-        let mut flops = 0;
-        for i in 0..s.dim {
-            let fi = s.first[i];
-            for j in fi..i {
-                flops += j - fi.max(s.first[j]);
-            }
-            flops += 2 * (i - fi);
-        }
-        Some(flops)
+        Some(
+            (0..s.dim)
+                .map(|j| s.last[j] - j)
+                .map(|b| b * (b + 1) / 2 + b)
+                .sum(),
+        )
     }
 
     /// The pivots d of the last factorisation in elimination order.
@@ -171,6 +178,106 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     s
 }
 
+/// Classifies pivot `d` (computed from terms of total size `magnitude`) and returns
+/// `1/d`, or 0 for a zero pivot.
+#[inline(always)]
+fn classify(d: f64, magnitude: f64, inertia: &mut Inertia) -> f64 {
+    if !d.is_finite() || d.abs() <= CANCELLATION_TOL * magnitude || d == 0.0 {
+        inertia.zero += 1;
+        // Drop the column: later rows then see a finite (if meaningless) factor.
+        0.0
+    } else {
+        if d > 0.0 {
+            inertia.positive += 1;
+        } else {
+            inertia.negative += 1;
+        }
+        1.0 / d
+    }
+}
+
+/// The numeric factorisation of the values scattered into `st.env`.
+///
+/// Right-looking, two pivots at a time: pivots j and j+1 scale their columns and apply a
+/// rank-2 update to the rows `j+2..=last[j+1]` (independent short axpys, no reduction
+/// chain, each stored entry loaded once per two multiply-adds). Entry (i, k) of the
+/// envelope is `env[base[i] + k]` for `first[i] <= k <= i`.
+fn factor_kernel(st: &mut Analysed) -> Inertia {
+    let dim = st.dim;
+    let mut inertia = Inertia::default();
+    let env = &mut st.env[..];
+    let base = &st.base[..];
+    let last = &st.last[..];
+    let mag = &mut st.magnitude[..];
+    let inv_d = &mut st.inv_d[..];
+    let half = st.column.len() / 2;
+    let (c0, c1) = st.column.split_at_mut(half);
+    assert!(base.len() == dim && last.len() == dim && mag.len() == dim && inv_d.len() == dim);
+    assert!(last.iter().enumerate().all(|(j, &l)| l >= j && l < dim));
+    assert!((0..dim).all(|j| last[j] - j < c1.len() && c0.len() == c1.len()));
+    // SAFETY of the unchecked accesses below: the asserts above bound every index into
+    // `base`, `last`, `mag`, `inv_d` (all < dim) and the column buffers (< last[j] - j + 1).
+    // Analysis guarantees for every row i in `j+1..=last[j]` that `first[i] <= j`
+    // (`first` is nondecreasing and `last[j]` is the largest i with `first[i] <= j`), so
+    // `base[i] + k` for `j <= k <= i` lies in row i's stored part of `env`.
+    let mut j = 0;
+    unsafe {
+        macro_rules! at {
+            ($i:expr, $k:expr) => {
+                *env.get_unchecked_mut(*base.get_unchecked($i) + $k)
+            };
+        }
+        while j + 1 < dim {
+            let j1 = j + 1;
+            let b0 = *last.get_unchecked(j) - j;
+            let b1 = *last.get_unchecked(j1) - j1;
+            let inv0 = classify(at!(j, j), *mag.get_unchecked(j), &mut inertia);
+            *inv_d.get_unchecked_mut(j) = inv0;
+            for t in 0..b0 {
+                let c = at!(j1 + t, j);
+                *c0.get_unchecked_mut(t) = c;
+                at!(j1 + t, j) = c * inv0;
+            }
+            for t in b0..=b1 {
+                *c0.get_unchecked_mut(t) = 0.0;
+            }
+            // Pivot j's update of the entry (j+1, j+1), then pivot j+1.
+            let t10 = *c0.get_unchecked(0);
+            let upd = t10 * inv0 * t10;
+            at!(j1, j1) -= upd;
+            *mag.get_unchecked_mut(j1) += upd.abs();
+            let inv1 = classify(at!(j1, j1), *mag.get_unchecked(j1), &mut inertia);
+            *inv_d.get_unchecked_mut(j1) = inv1;
+            for t in 0..b1 {
+                let c = at!(j1 + 1 + t, j1) - *c0.get_unchecked(t + 1) * inv0 * t10;
+                *c1.get_unchecked_mut(t) = c;
+                at!(j1 + 1 + t, j1) = c * inv1;
+            }
+            for t in 0..b1 {
+                let i = j1 + 1 + t;
+                let l0 = *c0.get_unchecked(t + 1) * inv0;
+                let l1 = *c1.get_unchecked(t) * inv1;
+                let start = *base.get_unchecked(i) + j1 + 1;
+                let row = std::slice::from_raw_parts_mut(env.as_mut_ptr().add(start), t + 1);
+                let u0 = std::slice::from_raw_parts(c0.as_ptr().add(1), t + 1);
+                let u1 = std::slice::from_raw_parts(c1.as_ptr(), t + 1);
+                for ((a, &x0), &x1) in row.iter_mut().zip(u0).zip(u1) {
+                    *a -= l0 * x0 + l1 * x1;
+                }
+                *mag.get_unchecked_mut(i) +=
+                    (l0 * *c0.get_unchecked(t + 1)).abs() + (l1 * *c1.get_unchecked(t)).abs();
+            }
+            j += 2;
+        }
+        if j < dim {
+            // The last pivot alone: nothing below it.
+            let inv = classify(at!(j, j), *mag.get_unchecked(j), &mut inertia);
+            *inv_d.get_unchecked_mut(j) = inv;
+        }
+    }
+    inertia
+}
+
 impl KktSolver for BandedLdlt {
     fn analyze(&mut self, k: &KktMatrix, ordering: Option<&[usize]>) -> Result<(), KktError> {
         validate_pattern(k)?;
@@ -183,7 +290,17 @@ impl KktSolver for BandedLdlt {
             None => reverse_cuthill_mckee(k),
         };
         let inv = inverse(&perm);
-        let first = envelope_first(k, &inv);
+        let mut first = envelope_first(k, &inv);
+        for i in (1..dim).rev() {
+            first[i - 1] = first[i - 1].min(first[i]);
+        }
+        let mut last: Vec<usize> = (0..dim).collect();
+        for (i, &f) in first.iter().enumerate() {
+            for l in &mut last[f..i] {
+                *l = (*l).max(i);
+            }
+        }
+        let band = (0..dim).map(|j| last[j] - j).max().unwrap_or(0);
         let mut row_start = Vec::with_capacity(dim + 1);
         row_start.push(0usize);
         for (i, &f) in first.iter().enumerate() {
@@ -197,14 +314,19 @@ impl KktSolver for BandedLdlt {
                 slot.push(row_start[r] + (c - first[r]));
             }
         }
+        let base = (0..dim).map(|i| row_start[i] - first[i]).collect();
         self.state = Some(Analysed {
             dim,
+            base,
             perm,
             first,
+            last,
             env: vec![0.0; row_start[dim]],
             row_start,
             slot,
             inv_d: vec![0.0; dim],
+            magnitude: vec![0.0; dim],
+            column: vec![0.0; 2 * (band + 1)],
             work: vec![0.0; dim],
             factored: false,
         });
@@ -224,43 +346,10 @@ impl KktSolver for BandedLdlt {
         for (&s, &v) in st.slot.iter().zip(&k.values) {
             st.env[s] += v;
         }
-        let mut inertia = Inertia::default();
-        for i in 0..st.dim {
-            let fi = st.first[i];
-            let (done, rest) = st.env.split_at_mut(st.row_start[i]);
-            let row = &mut rest[..=i - fi];
-            // t_ij = K_ij - sum_k t_ik L_jk, left to right.
-            for j in fi..i {
-                let fj = st.first[j];
-                let k0 = fi.max(fj);
-                let lj = &done[st.row_start[j] + (k0 - fj)..st.row_start[j] + (j - fj)];
-                let s = dot(&row[k0 - fi..j - fi], lj);
-                row[j - fi] -= s;
-            }
-            let (off, diag) = row.split_at_mut(i - fi);
-            let mut d = diag[0];
-            let mut magnitude = d.abs();
-            for (t, &inv) in off.iter_mut().zip(&st.inv_d[fi..i]) {
-                let l = *t * inv;
-                let p = *t * l;
-                d -= p;
-                magnitude += p.abs();
-                *t = l;
-            }
-            diag[0] = d;
-            if !d.is_finite() || d.abs() <= CANCELLATION_TOL * magnitude || d == 0.0 {
-                inertia.zero += 1;
-                // Drop the column: later rows then see a finite (if meaningless) factor.
-                st.inv_d[i] = 0.0;
-            } else {
-                if d > 0.0 {
-                    inertia.positive += 1;
-                } else {
-                    inertia.negative += 1;
-                }
-                st.inv_d[i] = 1.0 / d;
-            }
+        for (i, m) in st.magnitude.iter_mut().enumerate() {
+            *m = st.env[st.row_start[i + 1] - 1].abs();
         }
+        let inertia = factor_kernel(st);
         st.factored = inertia.zero == 0;
         Ok(inertia)
     }
