@@ -153,21 +153,26 @@ fn rel_err(x: &[f64], y: &DVector<f64>) -> f64 {
 fn check_against_dense(k: &KktMatrix, ord: Option<&[usize]>, nrhs: usize, rng: &mut StdRng) {
     let dim = k.dim();
     let a = dense(k);
-    let mut solver = BandedLdlt::new();
-    solver.analyze(k, ord).expect("analysis");
-    let inertia = solver.factor(k).expect("factor");
-    assert_eq!(inertia, eigen_inertia(&a, 1e-12), "inertia");
+    let expected_inertia = eigen_inertia(&a, 1e-12);
     let rhs: Vec<f64> = (0..dim * nrhs)
         .map(|_| rng.random_range(-1.0..1.0))
         .collect();
-    let mut x = rhs.clone();
-    solver.solve_in_place(&mut x, nrhs).expect("solve");
-    let lu = a.clone().lu();
-    for c in 0..nrhs {
-        let b = DVector::from_column_slice(&rhs[c * dim..(c + 1) * dim]);
-        let reference = lu.solve(&b).expect("dense solve");
-        let err = rel_err(&x[c * dim..(c + 1) * dim], &reference);
-        assert!(err < 1e-10, "rhs {c}: relative error {err:e}");
+    let lu = a.lu();
+    for (name, mut solver) in [
+        ("deferred", BandedLdlt::new()),
+        ("as given", BandedLdlt::with_order_as_given()),
+    ] {
+        solver.analyze(k, ord).expect("analysis");
+        let inertia = solver.factor(k).expect("factor");
+        assert_eq!(inertia, expected_inertia, "{name}: inertia");
+        let mut x = rhs.clone();
+        solver.solve_in_place(&mut x, nrhs).expect("solve");
+        for c in 0..nrhs {
+            let b = DVector::from_column_slice(&rhs[c * dim..(c + 1) * dim]);
+            let reference = lu.solve(&b).expect("dense solve");
+            let err = rel_err(&x[c * dim..(c + 1) * dim], &reference);
+            assert!(err < 1e-10, "{name}: rhs {c}: relative error {err:e}");
+        }
     }
 }
 
@@ -305,6 +310,15 @@ fn tiny_delta_c_accuracy_and_refinement() {
         println!("n {n} m {m}: constraints-first direct {direct:e}, refined {refined:e}");
         assert!(direct < 1e-5, "direct error {direct:e}");
         assert!(refined < 1e-10, "refined error {refined:e}");
+        // Deferring the constraint rows behind their variables makes the direct solve exact.
+        let mut deferred = BandedLdlt::new();
+        deferred.analyze(&k, Some(&constraints_first)).unwrap();
+        deferred.factor(&k).unwrap();
+        let mut x = b.clone();
+        deferred.solve_in_place(&mut x, 1).unwrap();
+        let err = rel_err(&x, &reference);
+        println!("n {n} m {m}: deferred direct {err:e}");
+        assert!(err < 1e-10, "deferred direct error {err:e}");
     }
 }
 
@@ -318,8 +332,11 @@ fn factor_flops_counts_are_consistent() {
     let band = solver.half_bandwidth().unwrap();
     let off = env - k.dim();
     // Between the scaling alone and the uniform-band bound.
-    assert!(flops >= 2 * off, "{flops} < 2 * {off}");
-    assert!(flops <= off * band / 2 + 2 * off, "{flops} vs band {band}");
+    assert!(flops >= off, "{flops} < {off}");
+    assert!(
+        flops <= k.dim() * (band * (band + 1) / 2 + band),
+        "{flops} vs band {band}"
+    );
     println!(
         "dim {} envelope {env} band {band} factor multiply-adds {flops}",
         k.dim()

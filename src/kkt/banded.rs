@@ -27,7 +27,7 @@
 //! the arm DOC at N = 50 (dim 511) this is a few 10^4 multiply-adds with no index
 //! indirection in the inner loop.
 
-use super::ordering::{envelope_first, inverse, reverse_cuthill_mckee};
+use super::ordering::{defer_constraints, envelope_first, inverse, reverse_cuthill_mckee};
 use super::{Inertia, KktError, KktMatrix, KktSolver};
 
 /// A pivot whose magnitude is below this fraction of the magnitude of the terms it was
@@ -35,9 +35,14 @@ use super::{Inertia, KktError, KktMatrix, KktSolver};
 const CANCELLATION_TOL: f64 = 1e-13;
 
 /// Envelope LDL^T back end (see the module documentation).
+///
+/// The elimination order is the given one (or reverse Cuthill-McKee) passed through
+/// [`defer_constraints`], which moves constraint rows behind a variable of their own so
+/// that no pivot collapses to `-delta_c`; [`BandedLdlt::with_order_as_given`] skips that.
 #[derive(Debug, Clone, Default)]
 pub struct BandedLdlt {
     state: Option<Analysed>,
+    as_given: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -71,6 +76,19 @@ struct Analysed {
 impl BandedLdlt {
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// A back end that eliminates exactly in the given order (for tests and comparisons).
+    pub fn with_order_as_given() -> Self {
+        Self {
+            state: None,
+            as_given: true,
+        }
+    }
+
+    /// The elimination order in use (`order[k]` = original index eliminated k-th).
+    pub fn order(&self) -> Option<&[usize]> {
+        self.state.as_ref().map(|s| s.perm.as_slice())
     }
 
     /// Stored entries of the envelope (diagonal included), after analysis.
@@ -288,6 +306,11 @@ impl KktSolver for BandedLdlt {
                 ord.to_vec()
             }
             None => reverse_cuthill_mckee(k),
+        };
+        let perm = if self.as_given {
+            perm
+        } else {
+            defer_constraints(k, &perm)
         };
         let inv = inverse(&perm);
         let mut first = envelope_first(k, &inv);

@@ -192,3 +192,84 @@ pub fn envelope_first(k: &KktMatrix, inv: &[usize]) -> Vec<usize> {
     }
     first
 }
+
+/// Makes an elimination order safe for LDL^T without pivoting on a quasi-definite K with
+/// a tiny `delta_c`: every constraint row is moved (if needed) to just after an eliminated
+/// variable of its own that no earlier constraint row has claimed.
+///
+/// Why: when the constraint rows eliminated so far have dependent restrictions to the
+/// variables eliminated so far, the next constraint pivot is `-delta_c` plus cancellation
+/// noise (its sign is then unreliable when the barrier terms are large), and the later
+/// pivots carry `1/delta_c` (the solve loses about `eps / delta_c`). A multiple-shooting
+/// order "stage i variables, then the dynamics rows of interval i" does exactly that: the
+/// position rows `q_{i+1} - q_i - dt dq_i` only touch states that earlier rows already fix.
+/// Claiming one structurally nonzero variable per row (greedy, in the given order, the
+/// candidate fewest other pending rows touch) keeps every prefix structurally of full row
+/// rank; rows that find none stay in their relative
+/// order at the end. Variables keep their relative order; `n` is the number of variables
+/// (indices `>= n` are constraint rows).
+pub fn defer_constraints(k: &KktMatrix, order: &[usize]) -> Vec<usize> {
+    let n = k.n;
+    let g = Adjacency::of(k);
+    let dim = g.len();
+    // 1 + position in the output of each eliminated index, 0 if not yet eliminated.
+    let mut eliminated = vec![0usize; dim];
+    let mut claimed = vec![false; n];
+    let mut waiting: Vec<usize> = Vec::new();
+    let mut out = Vec::with_capacity(dim);
+    // Constraint rows not yet placed that touch each variable: a row claims the free
+    // variable that the fewest other rows still need (ties: the latest eliminated).
+    let mut pending: Vec<usize> = (0..n)
+        .map(|v| g.neighbours(v).iter().filter(|&&r| r >= n).count())
+        .collect();
+    let mut try_claim = |r: usize, eliminated: &[usize], claimed: &mut [bool]| -> bool {
+        let best = g
+            .neighbours(r)
+            .iter()
+            .copied()
+            .filter(|&v| v < n && eliminated[v] > 0 && !claimed[v])
+            .min_by_key(|&v| (pending[v], usize::MAX - eliminated[v]));
+        let placed = match best {
+            Some(v) => {
+                claimed[v] = true;
+                true
+            }
+            None => false,
+        };
+        if placed {
+            for &v in g.neighbours(r) {
+                if v < n {
+                    pending[v] = pending[v].saturating_sub(1);
+                }
+            }
+        }
+        placed
+    };
+    for &v in order {
+        if v >= n {
+            if try_claim(v, &eliminated, &mut claimed) {
+                out.push(v);
+                eliminated[v] = out.len();
+            } else {
+                waiting.push(v);
+            }
+            continue;
+        }
+        out.push(v);
+        eliminated[v] = out.len();
+        // The new variable may release waiting rows (oldest first).
+        let mut w = 0;
+        while w < waiting.len() {
+            let r = waiting[w];
+            if try_claim(r, &eliminated, &mut claimed) {
+                out.push(r);
+                eliminated[r] = out.len();
+                waiting.remove(w);
+            } else {
+                w += 1;
+            }
+        }
+    }
+    out.extend(waiting);
+    out
+}
