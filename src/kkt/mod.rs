@@ -14,8 +14,11 @@
 
 use crate::nlp::SparsityPattern;
 
+pub mod banded;
 pub mod faer_ldlt;
+pub mod ordering;
 
+pub use banded::BandedLdlt;
 pub use faer_ldlt::FaerLdlt;
 
 /// Numbers of positive, negative and zero pivots of a factorisation.
@@ -71,7 +74,8 @@ pub enum KktBackend {
 pub fn make_solver(backend: KktBackend, ordering_available: bool) -> Box<dyn KktSolver> {
     match (backend, ordering_available) {
         (KktBackend::FaerLdlt, _) => Box::new(FaerLdlt::new()),
-        (KktBackend::Banded, _) | (KktBackend::Auto, _) => Box::new(FaerLdlt::new()),
+        (KktBackend::Banded, _) | (KktBackend::Auto, true) => Box::new(BandedLdlt::new()),
+        (KktBackend::Auto, false) => Box::new(FaerLdlt::new()),
     }
 }
 
