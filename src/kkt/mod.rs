@@ -68,9 +68,7 @@ pub enum KktBackend {
 
 /// The back end the IPM uses: [`KktBackend::FaerLdlt`] always gives faer's sparse LDL^T;
 /// [`KktBackend::Banded`] and [`KktBackend::Auto`] (when the problem supplies a stage
-/// ordering) are meant for the structure-exploiting banded back end, which is wired in
-/// here when it lands (`src/kkt/banded.rs`); until then they also use faer with the
-/// problem's ordering.
+/// ordering) use the structure-exploiting envelope LDL^T of [`banded`].
 pub fn make_solver(backend: KktBackend, ordering_available: bool) -> Box<dyn KktSolver> {
     match (backend, ordering_available) {
         (KktBackend::FaerLdlt, _) => Box::new(FaerLdlt::new()),
