@@ -1,10 +1,10 @@
 //! The arm's physical parameters, joint and torque limits and cost scales, read from the
 //! `arm`, `limits` and `costs` sections of `config/arm.yaml`.
 
-use std::collections::BTreeMap;
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+use serde::de::{Error as _, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use super::cost::{CostTerm, NUM_COSTS};
@@ -79,7 +79,7 @@ pub struct ArmConfig {
 
 impl CostScales {
     pub fn get(&self, k: CostTerm) -> f64 {
-        self.0[k as usize]
+        self.0[k.index()]
     }
 }
 
@@ -96,29 +96,42 @@ impl Serialize for CostScales {
 
 impl<'de> Deserialize<'de> for CostScales {
     fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
-        use serde::de::Error;
-        let map = BTreeMap::<String, f64>::deserialize(deserializer)?;
-        let mut scales = [f64::NAN; NUM_COSTS];
-        for (name, &value) in &map {
-            let k = CostTerm::from_name(name).ok_or_else(|| {
-                D::Error::custom(format!(
-                    "unknown cost name `{name}` (expected one of {})",
-                    NameList
+        deserializer.deserialize_map(ScalesVisitor)
+    }
+}
+
+struct ScalesVisitor;
+
+impl<'de> Visitor<'de> for ScalesVisitor {
+    type Value = CostScales;
+
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "a map from cost name ({NameList}) to scale")
+    }
+
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<CostScales, A::Error> {
+        let mut scales = [None; NUM_COSTS];
+        while let Some(name) = map.next_key::<String>()? {
+            let k = CostTerm::from_name(&name).ok_or_else(|| {
+                A::Error::custom(format!(
+                    "unknown cost name `{name}` (expected one of {NameList})"
                 ))
             })?;
-            scales[k as usize] = value;
+            if scales[k.index()].is_some() {
+                return Err(A::Error::custom(format!("duplicate cost `{name}`")));
+            }
+            scales[k.index()] = Some(map.next_value::<f64>()?);
         }
-        if let Some(k) = CostTerm::ALL
-            .into_iter()
-            .find(|k| !map.contains_key(k.name()))
-        {
-            return Err(D::Error::custom(format!(
-                "missing scale for cost `{}` (all of {} are required)",
-                k.name(),
-                NameList
-            )));
+        let mut out = [0.0; NUM_COSTS];
+        for k in CostTerm::ALL {
+            out[k.index()] = scales[k.index()].ok_or_else(|| {
+                A::Error::custom(format!(
+                    "missing scale for cost `{}` (all of {NameList} are required)",
+                    k.name()
+                ))
+            })?;
         }
-        Ok(CostScales(scales))
+        Ok(CostScales(out))
     }
 }
 
