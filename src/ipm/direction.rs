@@ -1,7 +1,7 @@
 //! The search direction: barrier diagonal, KKT factorisation with IPOPT's inertia
 //! correction, refined solves, and the bound-multiplier steps.
 
-use super::workspace::{jac_t_times, norm_inf, Workspace};
+use super::workspace::{norm_inf, Workspace};
 
 /// Why no search direction could be computed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -151,20 +151,14 @@ impl Workspace {
 
     /// Newton direction of the barrier problem at `cur` (Hessian already in `self.hess`):
     /// factorisation with inertia correction, `dx`, `dl`, then `dzl`, `dzu`. The
-    /// right-hand side's x part is kept in `rhs_x` for second-order corrections.
+    /// right-hand side's x part is kept in `rhs_x` for second-order corrections; needs
+    /// [`Workspace::update_jtl`].
     pub(super) fn compute_direction(&mut self, mu: f64) -> Result<(), DirectionFailure> {
         let (n, m) = (self.n, self.m);
         self.compute_grad_phi(mu);
         self.factor_with_inertia_correction(mu)?;
-        jac_t_times(
-            &self.jac_rows,
-            &self.jac_cols,
-            &self.cur.jac,
-            &self.cur.lambda,
-            &mut self.work_n,
-        );
         for i in 0..n {
-            self.rhs_x[i] = -(self.grad_phi[i] + self.work_n[i]);
+            self.rhs_x[i] = -(self.grad_phi[i] + self.jtl[i]);
         }
         self.lin.rhs[..n].copy_from_slice(&self.rhs_x);
         for j in 0..m {

@@ -28,17 +28,23 @@ impl Workspace {
         self.bounds.xu[i] - x[i]
     }
 
-    /// KKT errors of the barrier problem with parameter `mu` at `cur` (with `damping`
-    /// the one-sided bound damping term of the barrier gradient is included).
-    pub(super) fn kkt_errors(&mut self, mu: f64, damping: bool) -> KktErrors {
-        let n = self.n;
+    /// `jtl = J^T lambda` at `cur`; called whenever `cur` changes, before the errors and
+    /// the search direction use it.
+    pub(super) fn update_jtl(&mut self) {
         jac_t_times(
             &self.jac_rows,
             &self.jac_cols,
             &self.cur.jac,
             &self.cur.lambda,
-            &mut self.work_n,
+            &mut self.jtl,
         );
+    }
+
+    /// KKT errors of the barrier problem with parameter `mu` at `cur` (with `damping`
+    /// the one-sided bound damping term of the barrier gradient is included); needs
+    /// [`Workspace::update_jtl`].
+    pub(super) fn kkt_errors(&self, mu: f64, damping: bool) -> KktErrors {
+        let n = self.n;
         let kd = if damping {
             self.settings.kappa_d * mu
         } else {
@@ -49,7 +55,7 @@ impl Workspace {
         let mut dual = 0.0f64;
         let mut compl = 0.0f64;
         for i in 0..n {
-            let mut r = p.grad[i] + self.work_n[i] - p.zl[i] + p.zu[i];
+            let mut r = p.grad[i] + self.jtl[i] - p.zl[i] + p.zu[i];
             if b.has_l[i] {
                 compl = compl.max(((p.x[i] - b.xl[i]) * p.zl[i] - mu).abs());
                 if !b.has_u[i] {

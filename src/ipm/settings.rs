@@ -152,7 +152,7 @@ impl Default for IpmSettings {
             kappa_w_plus_bar: 100.0,
             kappa_w_minus: 1.0 / 3.0,
             max_refinement_steps: 3,
-            refinement_tol: 1e-12,
+            refinement_tol: 1e-10,
             kappa_resto: 0.9,
             infeasibility_tol: 1e-8,
             print_level: 0,

@@ -135,6 +135,7 @@ impl Workspace {
             );
         }
         loop {
+            self.update_jtl();
             let e0 = self.kkt_errors(0.0, false);
             if self.converged(&e0) {
                 return out(SolveStatus::Solved, "", mu, iter);
@@ -290,6 +291,7 @@ impl Workspace {
     /// Builds the [`Solution`] from `cur`; x is projected onto the original bounds (it
     /// can lie outside them only by the bound relaxation).
     fn finish(&mut self, out: Outcome, start: Instant) -> Solution {
+        self.update_jtl();
         let e = self.kkt_errors(0.0, false);
         let mut x = self.cur.x.clone();
         for (i, xi) in x.iter_mut().enumerate() {

@@ -98,6 +98,8 @@ pub struct Workspace {
     pub(super) filter: Filter,
     /// Gradient of the barrier objective at the current point.
     pub(super) grad_phi: Vec<f64>,
+    /// `J^T lambda` at `cur`.
+    pub(super) jtl: Vec<f64>,
     /// Scratch of length n.
     pub(super) work_n: Vec<f64>,
     /// Constraint values of the second-order correction.
@@ -223,6 +225,7 @@ impl Workspace {
             },
             filter: Filter::with_capacity(256),
             grad_phi: vec![0.0; n],
+            jtl: vec![0.0; n],
             work_n: vec![0.0; n],
             c_soc: vec![0.0; m],
             rhs_x: vec![0.0; n],

@@ -12,12 +12,11 @@ use super::{Inertia, KktError, KktMatrix, KktSolver};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::ldlt::factor::{LdltParams, LdltRegularization};
 use faer::mat::MatMut;
-use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, supernodal::SupernodalLdltRef, CholeskySymbolicParams, LdltRef,
     SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
 };
-use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::sparse::{FaerError, SparseColMatRef, SymbolicSparseColMat, SymbolicSparseColMatRef};
 use faer::{Conj, Par, Side, Spec};
 
 /// A pivot `d` with `|d| <= ZERO_PIVOT_REL * max(1, max |K_ij|)` is counted as zero.
@@ -29,19 +28,30 @@ const DEFAULT_NRHS: usize = 2;
 
 /// faer sparse LDL^T back end: symbolic analysis once, numeric factorisation per call into
 /// buffers sized at analysis (no allocation in [`KktSolver::factor`]).
+///
+/// The matrix is permuted once at analysis (AMD or the problem's ordering) into the
+/// triangle faer's chosen variant reads natively, with a slot map, so that a numeric
+/// factorisation only scatters the values and never permutes or transposes the pattern.
 pub struct FaerLdlt {
     state: Option<Analysed>,
 }
 
 struct Analysed {
     dim: usize,
-    col_ptr: Vec<usize>,
-    row_idx: Vec<usize>,
+    /// `fwd[pos]` is the original row/column eliminated at position `pos`.
+    fwd: Vec<usize>,
+    /// `slot[p]`: position in `values` of entry `p` of the input lower triangle.
+    slot: Vec<usize>,
+    pattern: SymbolicSparseColMat<usize>,
+    side: Side,
+    values: Vec<f64>,
     symbolic: SymbolicCholesky<usize>,
     l_values: Vec<f64>,
     factor_mem: MemBuffer,
     solve_mem: MemBuffer,
     solve_nrhs: usize,
+    /// Permuted right-hand sides, `dim * solve_nrhs`.
+    work: Vec<f64>,
     factored: bool,
 }
 
@@ -67,6 +77,44 @@ impl FaerLdlt {
             .as_ref()
             .map(|s| matches!(s.symbolic.raw(), SymbolicCholeskyRaw::Supernodal(_)))
     }
+}
+
+/// The lower triangle of `k` permuted by `inv` (new index of each original one), stored
+/// as the `side` triangle in compressed columns, and the slot of every input entry.
+fn permuted_pattern(
+    k: &KktMatrix,
+    inv: &[usize],
+    side: Side,
+) -> (SymbolicSparseColMat<usize>, Vec<usize>) {
+    let dim = k.dim();
+    let mut entries: Vec<(usize, usize, usize)> = Vec::with_capacity(k.nnz());
+    for j in 0..dim {
+        for p in k.col_ptr[j]..k.col_ptr[j + 1] {
+            let (a, b) = (inv[k.row_idx[p]], inv[j]);
+            let (lo, hi) = (a.min(b), a.max(b));
+            // (column, row, input position)
+            entries.push(match side {
+                Side::Lower => (lo, hi, p),
+                Side::Upper => (hi, lo, p),
+            });
+        }
+    }
+    entries.sort_unstable();
+    let mut col_ptr = vec![0usize; dim + 1];
+    let mut row_idx = Vec::with_capacity(entries.len());
+    let mut slot = vec![0usize; entries.len()];
+    for (pos, &(c, r, p)) in entries.iter().enumerate() {
+        col_ptr[c + 1] += 1;
+        row_idx.push(r);
+        slot[p] = pos;
+    }
+    for j in 0..dim {
+        col_ptr[j + 1] += col_ptr[j];
+    }
+    // Rows are sorted and unique within each column by construction (the input pattern
+    // was validated and the permutation is a bijection).
+    let pattern = SymbolicSparseColMat::new_checked(dim, dim, col_ptr, None, row_idx);
+    (pattern, slot)
 }
 
 /// Checks that `k`'s compressed-column pattern is a valid lower triangle with the
@@ -107,7 +155,7 @@ fn validate_pattern(k: &KktMatrix) -> Result<(), KktError> {
     Ok(())
 }
 
-fn validate_ordering(ordering: &[usize], dim: usize) -> Result<Vec<usize>, KktError> {
+fn validate_ordering(ordering: &[usize], dim: usize) -> Result<(), KktError> {
     if ordering.len() != dim {
         return Err(KktError::BadOrdering {
             got: ordering.len(),
@@ -124,35 +172,59 @@ fn validate_ordering(ordering: &[usize], dim: usize) -> Result<Vec<usize>, KktEr
         }
         inv[i] = pos;
     }
-    Ok(inv)
+    Ok(())
 }
 
 impl KktSolver for FaerLdlt {
     fn analyze(&mut self, k: &KktMatrix, ordering: Option<&[usize]>) -> Result<(), KktError> {
         validate_pattern(k)?;
         let dim = k.dim();
-        let col_ptr = k.col_ptr.clone();
-        let row_idx = k.row_idx.clone();
-        let pattern = SymbolicSparseColMatRef::new_checked(dim, dim, &col_ptr, None, &row_idx);
+        let analysis = |e: FaerError| KktError::Analysis {
+            reason: format!("{e:?}"),
+        };
         let params = CholeskySymbolicParams::default();
-        let symbolic = match ordering {
+        let fwd: Vec<usize> = match ordering {
             Some(ord) => {
-                let inv = validate_ordering(ord, dim)?;
-                let perm = PermRef::new_checked(ord, &inv, dim);
-                factorize_symbolic_cholesky(
-                    pattern,
-                    Side::Lower,
-                    SymmetricOrdering::Custom(perm),
-                    params,
-                )
+                validate_ordering(ord, dim)?;
+                ord.to_vec()
             }
             None => {
-                factorize_symbolic_cholesky(pattern, Side::Lower, SymmetricOrdering::Amd, params)
+                let pattern =
+                    SymbolicSparseColMatRef::new_checked(dim, dim, &k.col_ptr, None, &k.row_idx);
+                let amd = factorize_symbolic_cholesky(
+                    pattern,
+                    Side::Lower,
+                    SymmetricOrdering::Amd,
+                    params,
+                )
+                .map_err(analysis)?;
+                match amd.perm() {
+                    Some(p) => p.arrays().0.to_vec(),
+                    None => (0..dim).collect(),
+                }
             }
+        };
+        let mut inv = vec![0usize; dim];
+        for (pos, &i) in fwd.iter().enumerate() {
+            inv[i] = pos;
         }
-        .map_err(|e| KktError::Analysis {
-            reason: format!("{e:?}"),
-        })?;
+        // faer's symbolic analysis without a permutation reads the upper triangle, and so
+        // does its simplicial numeric variant; the supernodal one reads the lower one.
+        let (mut pattern, mut slot) = permuted_pattern(k, &inv, Side::Upper);
+        let symbolic = factorize_symbolic_cholesky(
+            pattern.as_ref(),
+            Side::Upper,
+            SymmetricOrdering::Identity,
+            params,
+        )
+        .map_err(analysis)?;
+        let side = match symbolic.raw() {
+            SymbolicCholeskyRaw::Simplicial(_) => Side::Upper,
+            SymbolicCholeskyRaw::Supernodal(_) => {
+                (pattern, slot) = permuted_pattern(k, &inv, Side::Lower);
+                Side::Lower
+            }
+        };
         let factor_req = symbolic
             .factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Spec::<LdltParams, f64>::default());
         let solve_req = symbolic.solve_in_place_scratch::<f64>(DEFAULT_NRHS, Par::Seq);
@@ -166,13 +238,17 @@ impl KktSolver for FaerLdlt {
         let l_values = vec![0.0; symbolic.len_val()];
         self.state = Some(Analysed {
             dim,
-            col_ptr,
-            row_idx,
+            fwd,
+            values: vec![0.0; slot.len()],
+            slot,
+            pattern,
+            side,
             symbolic,
             l_values,
             factor_mem,
             solve_mem,
             solve_nrhs: DEFAULT_NRHS,
+            work: vec![0.0; dim * DEFAULT_NRHS],
             factored: false,
         });
         Ok(())
@@ -180,43 +256,41 @@ impl KktSolver for FaerLdlt {
 
     fn factor(&mut self, k: &KktMatrix) -> Result<Inertia, KktError> {
         let st = self.state.as_mut().ok_or(KktError::NotAnalyzed)?;
-        if k.dim() != st.dim || k.values.len() != st.row_idx.len() {
+        if k.dim() != st.dim || k.values.len() != st.slot.len() {
             return Err(KktError::PatternMismatch {
                 got: k.values.len(),
-                expected: st.row_idx.len(),
+                expected: st.slot.len(),
             });
         }
         st.factored = false;
-        let pattern =
-            SymbolicSparseColMatRef::new_checked(st.dim, st.dim, &st.col_ptr, None, &st.row_idx);
-        let a = SparseColMatRef::new(pattern, &k.values);
-        let scale = k.values.iter().fold(1.0f64, |m, v| m.max(v.abs()));
-        let tiny = ZERO_PIVOT_REL * scale;
-        if !scale.is_finite() {
-            return Ok(Inertia {
-                positive: 0,
-                negative: 0,
-                zero: st.dim,
-            });
+        let all_zero = Inertia {
+            positive: 0,
+            negative: 0,
+            zero: st.dim,
+        };
+        let mut scale = 1.0f64;
+        for (&s, &v) in st.slot.iter().zip(&k.values) {
+            st.values[s] = v;
+            scale = scale.max(v.abs());
         }
-        let stack = MemStack::new(&mut st.factor_mem);
+        if !scale.is_finite() {
+            return Ok(all_zero);
+        }
+        let tiny = ZERO_PIVOT_REL * scale;
+        let a = SparseColMatRef::new(st.pattern.as_ref(), &st.values);
         let result = st.symbolic.factorize_numeric_ldlt::<f64>(
             &mut st.l_values,
             a,
-            Side::Lower,
+            st.side,
             LdltRegularization::default(),
             Par::Seq,
-            stack,
+            MemStack::new(&mut st.factor_mem),
             Spec::<LdltParams, f64>::default(),
         );
         if result.is_err() {
             // faer stops at an exactly zero or non-finite pivot; the signs of the
             // remaining pivots are unknown, so the whole inertia is reported as zero.
-            return Ok(Inertia {
-                positive: 0,
-                negative: 0,
-                zero: st.dim,
-            });
+            return Ok(all_zero);
         }
         let mut inertia = Inertia::default();
         let mut count = |d: f64| {
@@ -250,12 +324,13 @@ impl KktSolver for FaerLdlt {
 
     fn solve_in_place(&mut self, rhs: &mut [f64], nrhs: usize) -> Result<(), KktError> {
         let st = self.state.as_mut().ok_or(KktError::NotAnalyzed)?;
-        if rhs.len() != nrhs * st.dim {
+        let dim = st.dim;
+        if rhs.len() != nrhs * dim {
             return Err(KktError::RhsLength {
                 got: rhs.len(),
-                expected: nrhs * st.dim,
+                expected: nrhs * dim,
                 nrhs,
-                dim: st.dim,
+                dim,
             });
         }
         if !st.factored {
@@ -269,11 +344,35 @@ impl KktSolver for FaerLdlt {
             st.solve_mem = MemBuffer::try_new(req).map_err(|_| KktError::Analysis {
                 reason: "out of memory for the solve workspace".into(),
             })?;
+            st.work = vec![0.0; dim * nrhs];
             st.solve_nrhs = nrhs;
         }
+        let work = &mut st.work[..dim * nrhs];
+        for c in 0..nrhs {
+            let (b, w) = (
+                &rhs[c * dim..(c + 1) * dim],
+                &mut work[c * dim..(c + 1) * dim],
+            );
+            for (wi, &f) in w.iter_mut().zip(&st.fwd) {
+                *wi = b[f];
+            }
+        }
         let ldlt = LdltRef::new(&st.symbolic, &st.l_values);
-        let mat = MatMut::from_column_major_slice_mut(rhs, st.dim, nrhs);
-        ldlt.solve_in_place_with_conj(Conj::No, mat, Par::Seq, MemStack::new(&mut st.solve_mem));
+        ldlt.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(work, dim, nrhs),
+            Par::Seq,
+            MemStack::new(&mut st.solve_mem),
+        );
+        for c in 0..nrhs {
+            let (b, w) = (
+                &mut rhs[c * dim..(c + 1) * dim],
+                &st.work[c * dim..(c + 1) * dim],
+            );
+            for (&wi, &f) in w.iter().zip(&st.fwd) {
+                b[f] = wi;
+            }
+        }
         Ok(())
     }
 }

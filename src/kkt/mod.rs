@@ -198,20 +198,30 @@ impl KktMatrix {
 
     /// `y = K x` for the full symmetric K; with `include_delta_c = false` the constraint
     /// diagonal regularisation is left out (the unregularised system, for refinement).
+    /// Panics if `x` or `y` does not have length n + m.
     pub fn multiply(&self, x: &[f64], y: &mut [f64], include_delta_c: bool) {
+        let dim = self.dim();
+        assert!(
+            x.len() == dim && y.len() == dim,
+            "KktMatrix::multiply: vectors of length {} and {} for dimension {dim}",
+            x.len(),
+            y.len()
+        );
         y.iter_mut().for_each(|v| *v = 0.0);
-        for j in 0..self.dim() {
-            for p in self.col_ptr[j]..self.col_ptr[j + 1] {
-                let i = self.row_idx[p];
-                let v = self.values[p];
-                y[i] += v * x[j];
-                if i != j {
-                    y[j] += v * x[i];
-                }
+        for j in 0..dim {
+            let (a, b) = (self.col_ptr[j], self.col_ptr[j + 1]);
+            let xj = x[j];
+            // The diagonal is stored first; the strictly lower entries contribute to both
+            // y[i] (column j) and y[j] (their mirror in row j).
+            let mut acc = self.values[a] * xj;
+            for (&i, &v) in self.row_idx[a + 1..b].iter().zip(&self.values[a + 1..b]) {
+                y[i] += v * xj;
+                acc += v * x[i];
             }
+            y[j] += acc;
         }
         if !include_delta_c {
-            for i in self.n..self.dim() {
+            for i in self.n..dim {
                 y[i] += self.delta_c * x[i];
             }
         }
