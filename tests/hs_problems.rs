@@ -209,6 +209,16 @@ fn bad_input_is_an_error_not_a_panic() {
         ws.try_solve(&hs::hs006(), None),
         Err(IpmError::DimensionMismatch { .. })
     ));
+    // No variables at all.
+    let mut empty = hs::hs004();
+    empty.n = 0;
+    empty.lower.clear();
+    empty.upper.clear();
+    empty.start.clear();
+    assert!(matches!(
+        Workspace::new(&empty, &IpmSettings::default()),
+        Err(IpmError::DimensionMismatch { got: 0, .. })
+    ));
     // Crossed bounds.
     let mut crossed = hs::hs004();
     crossed.upper[0] = 0.0;

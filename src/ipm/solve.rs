@@ -238,6 +238,15 @@ impl Workspace {
                         iter,
                     );
                 }
+                if e0.primal <= 0.01 * st.tol {
+                    // Restoration cannot help at a feasible point (as IPOPT).
+                    return out(
+                        SolveStatus::NumericalFailure,
+                        "line search failed at a feasible point",
+                        mu,
+                        iter,
+                    );
+                }
                 match self.restoration(problem, mu, &mut iter, start) {
                     RestorationOutcome::Success => {}
                     RestorationOutcome::Infeasible => {

@@ -165,6 +165,13 @@ impl Workspace {
         settings.validate()?;
         let n = problem.num_variables();
         let m = problem.num_constraints();
+        if n == 0 {
+            return Err(IpmError::DimensionMismatch {
+                what: "number of variables (at least 1)",
+                got: 0,
+                expected: 1,
+            });
+        }
         let jp = problem.jacobian_pattern();
         let hp = problem.hessian_pattern();
         check_pattern("Jacobian pattern", &jp, m, n)?;
