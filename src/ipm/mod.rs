@@ -25,6 +25,23 @@
 //!
 //! The multipliers returned belong to the Lagrangian
 //! `L = f + lambda^T c - z_l^T (x - xl) - z_u^T (xu - x)`.
+//!
+//! ```
+//! use rioc::ipm::{IpmSettings, SolveStatus, WarmStart, Workspace};
+//! use rioc::problems::hs;
+//!
+//! let problem = hs::hs071();
+//! let mut ws = Workspace::new(&problem, &IpmSettings::default()).unwrap();
+//! let sol = ws.solve(&problem, None);
+//! assert_eq!(sol.status, SolveStatus::Solved);
+//! assert!((sol.stats.objective - 17.0140173).abs() < 1e-6);
+//!
+//! // A nearby problem with the same structure, warm-started from the solution.
+//! let nearby = hs::hs071_with_radius(40.1);
+//! let warm = WarmStart::from_solution(&sol, Some(1e-6));
+//! let again = ws.solve(&nearby, Some(&warm));
+//! assert!(again.stats.iterations < sol.stats.iterations);
+//! ```
 
 mod direction;
 mod error;
