@@ -112,6 +112,7 @@ impl Workspace {
     pub(super) fn refined_solve(&mut self, target_has_delta_c: bool) -> bool {
         let lin = &mut self.lin;
         lin.sol.copy_from_slice(&lin.rhs);
+        lin.solves += 1;
         if lin.solver.solve_in_place(&mut lin.sol, 1).is_err() {
             return false;
         }
@@ -132,6 +133,7 @@ impl Workspace {
                 break;
             }
             lin.corr.copy_from_slice(&lin.res);
+            lin.solves += 1;
             if lin.solver.solve_in_place(&mut lin.corr, 1).is_err() {
                 break;
             }

@@ -138,6 +138,8 @@ impl Workspace {
         if !(all_finite(&self.trial.grad) && all_finite(&self.trial.jac)) {
             return false;
         }
+        // `cur` changes: the cached barrier value is the caller's to set again.
+        self.phi_cache = None;
         let alpha_z = self.max_step_dual(tau);
         for j in 0..self.m {
             self.trial.lambda[j] = self.cur.lambda[j] + alpha * self.dir.dl[j];
@@ -176,7 +178,10 @@ impl Workspace {
         tau: f64,
     ) -> Option<f64> {
         let theta = norm_1(&self.cur.c);
-        let phi = self.barrier_value(self.cur.f, &self.cur.x, mu);
+        let phi = match self.phi_cache {
+            Some((m, phi)) if m == mu => phi,
+            _ => self.barrier_value(self.cur.f, &self.cur.x, mu),
+        };
         let dphi: f64 = self
             .grad_phi
             .iter()
@@ -205,6 +210,7 @@ impl Workspace {
                         );
                     }
                     if self.accept_trial(problem, alpha, mu, tau) {
+                        self.phi_cache = Some((mu, phi_t));
                         return Some(alpha);
                     }
                     return None;
@@ -274,9 +280,11 @@ impl Workspace {
                 self.dir.dl.copy_from_slice(&self.lin.sol[n..]);
                 self.recover_bound_steps(mu);
                 self.counters.soc_steps += 1;
-                return self
-                    .accept_trial(problem, alpha_soc, mu, tau)
-                    .then_some(alpha_soc);
+                if self.accept_trial(problem, alpha_soc, mu, tau) {
+                    self.phi_cache = Some((mu, phi_t));
+                    return Some(alpha_soc);
+                }
+                return None;
             }
             if theta_t > self.settings.kappa_soc * theta_old {
                 return None;

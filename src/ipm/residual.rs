@@ -44,31 +44,54 @@ impl Workspace {
     /// the one-sided bound damping term of the barrier gradient is included); needs
     /// [`Workspace::update_jtl`].
     pub(super) fn kkt_errors(&self, mu: f64, damping: bool) -> KktErrors {
-        let n = self.n;
         let kd = if damping {
             self.settings.kappa_d * mu
         } else {
             0.0
         };
+        self.errors_for([mu, mu], [kd, kd])[0]
+    }
+
+    /// In one pass: the errors of the original problem (`mu = 0`, no damping) and of the
+    /// barrier problem with parameter `mu` (with damping).
+    pub(super) fn kkt_errors_pair(&self, mu: f64) -> (KktErrors, KktErrors) {
+        let [e0, e_mu] = self.errors_for([0.0, mu], [0.0, self.settings.kappa_d * mu]);
+        (e0, e_mu)
+    }
+
+    fn errors_for(&self, mus: [f64; 2], kds: [f64; 2]) -> [KktErrors; 2] {
         let b = &self.bounds;
         let p = &self.cur;
-        let mut dual = 0.0f64;
-        let mut compl = 0.0f64;
-        for i in 0..n {
-            let mut r = p.grad[i] + self.jtl[i] - p.zl[i] + p.zu[i];
-            if b.has_l[i] {
-                compl = compl.max(((p.x[i] - b.xl[i]) * p.zl[i] - mu).abs());
-                if !b.has_u[i] {
-                    r += kd;
+        let mut dual = [0.0f64; 2];
+        let mut compl = [0.0f64; 2];
+        for i in 0..self.n {
+            let r = p.grad[i] + self.jtl[i] - p.zl[i] + p.zu[i];
+            let (hl, hu) = (b.has_l[i], b.has_u[i]);
+            // The damping term acts on variables bounded on one side only.
+            let sign = match (hl, hu) {
+                (true, false) => 1.0,
+                (false, true) => -1.0,
+                _ => 0.0,
+            };
+            let sl = if hl {
+                (p.x[i] - b.xl[i]) * p.zl[i]
+            } else {
+                0.0
+            };
+            let su = if hu {
+                (b.xu[i] - p.x[i]) * p.zu[i]
+            } else {
+                0.0
+            };
+            for k in 0..2 {
+                dual[k] = dual[k].max((r + sign * kds[k]).abs());
+                if hl {
+                    compl[k] = compl[k].max((sl - mus[k]).abs());
+                }
+                if hu {
+                    compl[k] = compl[k].max((su - mus[k]).abs());
                 }
             }
-            if b.has_u[i] {
-                compl = compl.max(((b.xu[i] - p.x[i]) * p.zu[i] - mu).abs());
-                if !b.has_l[i] {
-                    r -= kd;
-                }
-            }
-            dual = dual.max(r.abs());
         }
         let primal = norm_inf(&p.c);
         let z1 = norm_1(&p.zl) + norm_1(&p.zu);
@@ -84,12 +107,11 @@ impl Workspace {
         } else {
             1.0
         };
-        let scaled = (dual / s_d).max(primal).max(compl / s_c);
-        KktErrors {
-            dual,
+        [0, 1].map(|k| KktErrors {
+            dual: dual[k],
             primal,
-            compl,
-            scaled,
-        }
+            compl: compl[k],
+            scaled: (dual[k] / s_d).max(primal).max(compl[k] / s_c),
+        })
     }
 }

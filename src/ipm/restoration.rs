@@ -42,6 +42,7 @@ impl Workspace {
     ) -> RestorationOutcome {
         let st = self.settings.clone();
         let n = self.n;
+        self.phi_cache = None;
         let theta_start = norm_1(&self.cur.c);
         let phi_start = self.barrier_value(self.cur.f, &self.cur.x, mu);
         self.filter

@@ -46,6 +46,8 @@ pub struct SolveStats {
     pub factorizations: usize,
     /// Factorisations repeated with a larger `delta_w` because of a wrong inertia.
     pub inertia_corrections: usize,
+    /// Solves with a factorisation (each iterative-refinement step counts).
+    pub kkt_solves: usize,
     pub restoration_iterations: usize,
     /// Accepted second-order-correction steps.
     pub soc_steps: usize,

@@ -66,8 +66,10 @@ impl Workspace {
         self.load_bounds(problem)?;
         let (mu0, need_lambda) = self.initial_point(problem, warm)?;
         self.counters = Counters::default();
+        self.phi_cache = None;
         self.lin.factorizations = 0;
         self.lin.inertia_corrections = 0;
+        self.lin.solves = 0;
         self.lin.delta_w_last = 0.0;
         let cur = &mut self.cur;
         cur.f = problem.eval_objective(&cur.x);
@@ -136,7 +138,7 @@ impl Workspace {
         }
         loop {
             self.update_jtl();
-            let e0 = self.kkt_errors(0.0, false);
+            let (e0, e_mu) = self.kkt_errors_pair(mu);
             if self.converged(&e0) {
                 return out(SolveStatus::Solved, "", mu, iter);
             }
@@ -157,13 +159,14 @@ impl Workspace {
                 return out(SolveStatus::TimeLimit, "wall-time limit", mu, iter);
             }
             // Monotone barrier update, possibly several times in one iteration.
-            while mu > mu_floor
-                && (force_mu || self.kkt_errors(mu, true).scaled <= st.kappa_eps * mu)
-            {
+            let mut e_mu_scaled = e_mu.scaled;
+            while mu > mu_floor && (force_mu || e_mu_scaled <= st.kappa_eps * mu) {
                 mu = mu_floor.max((st.kappa_mu * mu).min(mu.powf(st.theta_mu)));
                 tau = st.tau_min.max(1.0 - mu);
                 self.filter.clear();
+                self.phi_cache = None;
                 force_mu = false;
+                e_mu_scaled = self.kkt_errors(mu, true).scaled;
             }
             force_mu = false;
             problem.eval_hessian(&self.cur.x, 1.0, &self.cur.lambda, &mut self.hess);
@@ -317,6 +320,7 @@ impl Workspace {
             solve_time_s: start.elapsed().as_secs_f64(),
             factorizations: self.lin.factorizations,
             inertia_corrections: self.lin.inertia_corrections,
+            kkt_solves: self.lin.solves,
             restoration_iterations: self.counters.restoration_iterations,
             soc_steps: self.counters.soc_steps,
             trial_evaluations: self.counters.trial_evaluations,

@@ -69,6 +69,8 @@ pub(super) struct Linear {
     pub delta_c: f64,
     pub factorizations: usize,
     pub inertia_corrections: usize,
+    /// Triangular solves (one per right-hand side and refinement step).
+    pub solves: usize,
 }
 
 /// Event counters of one solve.
@@ -114,6 +116,8 @@ pub struct Workspace {
     pub(super) theta_min: f64,
     pub(super) theta_max: f64,
     pub(super) counters: Counters,
+    /// Barrier objective of `cur` for the given `mu`, from the accepted trial point.
+    pub(super) phi_cache: Option<(f64, f64)>,
 }
 
 fn check_pattern(
@@ -229,6 +233,7 @@ impl Workspace {
                 delta_c: 0.0,
                 factorizations: 0,
                 inertia_corrections: 0,
+                solves: 0,
             },
             filter: Filter::with_capacity(256),
             grad_phi: vec![0.0; n],
@@ -239,6 +244,7 @@ impl Workspace {
             theta_min: 0.0,
             theta_max: 0.0,
             counters: Counters::default(),
+            phi_cache: None,
             resto_zl: vec![0.0; n],
             resto_zu: vec![0.0; n],
         })
