@@ -530,3 +530,32 @@ fn iterations_do_not_allocate() {
     // The counter works (x, lambda, z_lower, z_upper, message) and nothing else allocates.
     assert!(counts[0] >= 4 && counts[0] <= 8, "{counts:?}");
 }
+
+/// Starts (found by a seeded random-start sweep) that exercise the second-order correction
+/// and a successful return from the restoration phase; both still reach the optimum.
+#[test]
+fn soc_and_restoration_paths_reach_the_optimum() {
+    let settings = IpmSettings::default();
+    let mut p = hs::hs006();
+    p.start = vec![3.3598089385322716, -4.072942918352536];
+    let s = solve(&p, &settings, None);
+    assert_eq!(s.status, SolveStatus::Solved);
+    assert!(s.stats.soc_steps >= 1, "{:?}", s.stats);
+    assert!((s.x[0] - 1.0).abs() < 1e-6 && (s.x[1] - 1.0).abs() < 1e-6);
+
+    let mut p = hs::hs071();
+    p.start = vec![
+        1.3676792508724178,
+        -3.0894891864152085,
+        -0.5167714108684374,
+        -3.3914990485654206,
+        2.913566855349119,
+    ];
+    let s = solve(&p, &settings, None);
+    assert_eq!(s.status, SolveStatus::Solved);
+    assert!(s.stats.restoration_iterations >= 1, "{:?}", s.stats);
+    assert!(kkt_residual(&p, &s) <= 1e-7);
+    // hs039 needs the inertia correction from its standard start.
+    let s = solve(&hs::hs039(), &settings, None);
+    assert!(s.stats.inertia_corrections >= 1);
+}
