@@ -31,6 +31,7 @@ pub struct IpmSettings {
 
     // --- barrier parameter ---
     pub mu_init: f64,
+    /// Floor of the barrier parameter (with `tol / 10`); must be <= `tol / 10`.
     pub mu_min: f64,
     pub kappa_mu: f64,
     pub theta_mu: f64,
@@ -267,6 +268,15 @@ impl IpmSettings {
                 "warm_start_bound_frac",
                 self.warm_start_bound_frac,
                 "must be <= 0.5",
+            ));
+        }
+        if self.mu_min > 0.1 * self.tol {
+            // The barrier parameter stops at max(mu_min, tol/10); complementarity, and so
+            // the KKT error, cannot get below it.
+            return Err(IpmError::setting(
+                "mu_min",
+                self.mu_min,
+                "must be <= tol / 10 (lower it together with tol)",
             ));
         }
         if self.acceptable_tol < self.tol {
