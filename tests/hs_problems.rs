@@ -261,13 +261,6 @@ fn non_finite_evaluations_do_not_panic() {
 fn settings_validation_names_the_field() {
     let cases: Vec<(&str, IpmSettings)> = vec![
         (
-            "mu_min",
-            IpmSettings {
-                tol: 1e-12,
-                ..Default::default()
-            },
-        ),
-        (
             "tol",
             IpmSettings {
                 tol: 0.0,

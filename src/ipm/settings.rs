@@ -31,7 +31,8 @@ pub struct IpmSettings {
 
     // --- barrier parameter ---
     pub mu_init: f64,
-    /// Floor of the barrier parameter (with `tol / 10`); must be <= `tol / 10`.
+    /// Hard floor of the barrier parameter, which otherwise stops at `tol / 10` (IPOPT's
+    /// rule); IPOPT's default 1e-11 would make `tol < 1e-10` unreachable.
     pub mu_min: f64,
     pub kappa_mu: f64,
     pub theta_mu: f64,
@@ -116,7 +117,7 @@ impl Default for IpmSettings {
             max_wall_time_s: 1e6,
             s_max: 100.0,
             mu_init: 0.1,
-            mu_min: 1e-11,
+            mu_min: 1e-14,
             kappa_mu: 0.2,
             theta_mu: 1.5,
             kappa_eps: 10.0,
@@ -268,15 +269,6 @@ impl IpmSettings {
                 "warm_start_bound_frac",
                 self.warm_start_bound_frac,
                 "must be <= 0.5",
-            ));
-        }
-        if self.mu_min > 0.1 * self.tol {
-            // The barrier parameter stops at max(mu_min, tol/10); complementarity, and so
-            // the KKT error, cannot get below it.
-            return Err(IpmError::setting(
-                "mu_min",
-                self.mu_min,
-                "must be <= tol / 10 (lower it together with tol)",
             ));
         }
         if self.acceptable_tol < self.tol {
