@@ -15,6 +15,8 @@
 
 pub mod arm;
 pub mod bag;
+pub mod cli;
+pub mod config;
 pub mod ioc;
 pub mod ipm;
 pub mod kkt;
