@@ -14,6 +14,13 @@
 
 use crate::nlp::SparsityPattern;
 
+pub mod banded;
+pub mod faer_ldlt;
+pub mod ordering;
+
+pub use banded::BandedLdlt;
+pub use faer_ldlt::FaerLdlt;
+
 /// Numbers of positive, negative and zero pivots of a factorisation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Inertia {
@@ -31,6 +38,19 @@ pub enum KktError {
     Breakdown { index: usize },
     #[error("KKT solver used before symbolic analysis")]
     NotAnalyzed,
+    #[error("KKT solve requested without a successful factorisation (singular last factor)")]
+    NotFactored,
+    #[error("KKT matrix has {got} rows/entries where the analysed pattern has {expected}")]
+    PatternMismatch { got: usize, expected: usize },
+    #[error("KKT right-hand side has length {got}, expected {expected} ({nrhs} columns of {dim})")]
+    RhsLength {
+        got: usize,
+        expected: usize,
+        nrhs: usize,
+        dim: usize,
+    },
+    #[error("KKT symbolic analysis failed: {reason}")]
+    Analysis { reason: String },
 }
 
 /// Which factorisation back end the IPM uses.
@@ -44,6 +64,17 @@ pub enum KktBackend {
     /// Banded when the problem supplies a stage ordering, otherwise faer.
     #[default]
     Auto,
+}
+
+/// The back end the IPM uses: [`KktBackend::FaerLdlt`] always gives faer's sparse LDL^T;
+/// [`KktBackend::Banded`] and [`KktBackend::Auto`] (when the problem supplies a stage
+/// ordering) use the structure-exploiting envelope LDL^T of [`banded`].
+pub fn make_solver(backend: KktBackend, ordering_available: bool) -> Box<dyn KktSolver> {
+    match (backend, ordering_available) {
+        (KktBackend::FaerLdlt, _) => Box::new(FaerLdlt::new()),
+        (KktBackend::Banded, _) | (KktBackend::Auto, true) => Box::new(BandedLdlt::new()),
+        (KktBackend::Auto, false) => Box::new(FaerLdlt::new()),
+    }
 }
 
 /// A linear solver for the quasi-definite KKT matrix.
