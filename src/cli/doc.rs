@@ -101,10 +101,10 @@ pub fn run(args: &DocArgs) -> anyhow::Result<()> {
         status: sol.status,
         iterations: sol.stats.iterations,
         objective: sol.stats.objective,
-        costs: CostTerm::ALL.iter().map(|c| (c.name(), raw[*c as usize])).collect(),
+        costs: CostTerm::ALL.iter().map(|c| (c.name(), raw[c.index()])).collect(),
         weights: CostTerm::ALL
             .iter()
-            .map(|c| (c.name(), spec.weights[*c as usize]))
+            .map(|c| (c.name(), spec.weights[c.index()]))
             .collect(),
         weights_normalized: normalized,
         kkt_error: sol.stats.kkt_error,
