@@ -34,3 +34,12 @@ costs:
   ee_acceleration: 2.72       # dt sum |fingertip acceleration|^2 [m^2/s^3]
   torque: 27.8                # dt sum |tau|^2 [N^2 m^2 s]
   power: 7.13                 # dt sum |dq * tau|^2 (element-wise) [W^2 s]
+
+# Interior-point solver of the DOC (rioc::ipm::IpmSettings; omitted fields take their
+# documented defaults, which are IPOPT's).
+solver:
+  tol: 1.0e-8               # scaled KKT error for `solved`
+  max_iter: 3000
+  max_wall_time_s: 60.0
+  kkt_backend: auto         # auto | banded | faer_ldlt
+  print_level: 0            # 0 silent, 1 summary, 2 per iteration (stderr)
