@@ -7,9 +7,8 @@
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rioc::msgs::{
-    decode, encode, CostWeights, DiagnosticArray, DiagnosticStatus, Duration, Header,
-    JointSample, JointState, JointTrajectory, JointTrajectoryPoint, KeyValue, MsgError,
-    RosMessage, Time,
+    decode, encode, CostWeights, DiagnosticArray, DiagnosticStatus, Duration, Header, JointSample,
+    JointState, JointTrajectory, JointTrajectoryPoint, KeyValue, MsgError, RosMessage, Time,
 };
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -184,14 +183,21 @@ fn case<T: RosMessage>(msg: &T) -> Value {
 #[test]
 fn rust_bytes_decode_and_reencode_in_python() {
     let mut rng = StdRng::seed_from_u64(7);
-    let mut cases = Vec::new();
     // Fixed edge cases first: all-empty messages and a typical JointState.
-    cases.push(case(&JointState::default()));
-    cases.push(case(&JointTrajectory::default()));
-    cases.push(case(&DiagnosticArray::default()));
-    cases.push(case(&CostWeights::default()));
+    let mut cases = vec![
+        case(&JointState::default()),
+        case(&JointTrajectory::default()),
+        case(&DiagnosticArray::default()),
+        case(&CostWeights::default()),
+    ];
     cases.push(case(&JointState {
-        header: Header::new(Time { sec: 1_700_000_000, nanosec: 5 }, "base_link"),
+        header: Header::new(
+            Time {
+                sec: 1_700_000_000,
+                nanosec: 5,
+            },
+            "base_link",
+        ),
         name: vec!["shoulder".into(), "elbow".into()],
         position: vec![0.5, -1.25],
         velocity: vec![],
@@ -212,13 +218,19 @@ fn rust_bytes_decode_and_reencode_in_python() {
     let summary: Value = serde_json::from_str(out.trim()).expect("summary json");
     assert_eq!(summary["checked"], json!(n), "{out}");
     assert_eq!(summary["errors"], json!(0), "{out}");
+    let _ = std::fs::remove_file(&path);
 }
 
 fn check_python_case<T: RosMessage + PartialEq + std::fmt::Debug>(raw: &[u8], value: &Value) {
     let msg: T = decode(raw).unwrap_or_else(|e| panic!("{}: {e}", T::TYPE_NAME));
     let expected: T = serde_json::from_value(value.clone()).expect("value fits the Rust type");
     assert_eq!(msg, expected, "{}", T::TYPE_NAME);
-    assert_eq!(encode(&msg).expect("encodable"), raw, "{} re-encoding", T::TYPE_NAME);
+    assert_eq!(
+        encode(&msg).expect("encodable"),
+        raw,
+        "{} re-encoding",
+        T::TYPE_NAME
+    );
 }
 
 #[test]
@@ -241,6 +253,7 @@ fn python_bytes_decode_in_rust() {
             other => panic!("unexpected type {other}"),
         }
     }
+    let _ = std::fs::remove_file(&path);
 }
 
 /// Decodes every mutation; returns (ok, err) counts. A panic fails the test.

@@ -13,18 +13,16 @@
 pub mod builtin;
 pub mod cdr;
 pub mod cost_weights;
-pub mod diagnostic;
 pub mod sample;
-pub mod sensor;
-pub mod trajectory;
+pub mod standard;
 
 pub use builtin::{Duration, Header, Time, TimeError};
 pub use cdr::{decode, encode, MsgError};
 pub use cost_weights::CostWeights;
-pub use diagnostic::{DiagnosticArray, DiagnosticStatus, KeyValue};
 pub use sample::{JointSample, SampleError};
-pub use sensor::JointState;
-pub use trajectory::{JointTrajectory, JointTrajectoryPoint};
+pub use standard::{
+    DiagnosticArray, DiagnosticStatus, JointState, JointTrajectory, JointTrajectoryPoint, KeyValue,
+};
 
 use serde::{de::DeserializeOwned, Serialize};
 
