@@ -9,6 +9,7 @@
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rioc::bag::scan::scan;
+use rioc::bag::DamageKind;
 use rioc::bag::{
     list_topics, read_joint_states, read_messages, read_raw, BagError, BagWriter, Qos,
 };
@@ -172,6 +173,24 @@ fn corrupt_chunk_keeps_only_verified_chunks() {
 }
 
 #[test]
+fn damaged_unchunked_message_is_reported_by_the_data_crc() {
+    let mut bytes = std::fs::read(fixtures().join("joint_states_unchunked.mcap")).expect("fixture");
+    let keep = |t: &str| t == "/joint_states";
+    let good = scan(&bytes, &keep).expect("mcap");
+    assert!(good.damage.is_none());
+    let payload = &good.messages[5].data;
+    let at = bytes
+        .windows(payload.len())
+        .position(|w| w == &payload[..])
+        .expect("message bytes in the file");
+    bytes[at + payload.len() - 3] ^= 0x40; // inside the last position value
+    let damaged = scan(&bytes, &keep).expect("mcap");
+    let d = damaged.damage.expect("reported");
+    assert_eq!(d.kind, DamageKind::Corrupt);
+    assert!(d.detail.contains("Data section CRC"), "{d}");
+}
+
+#[test]
 fn wrong_bags_give_clear_errors() {
     let err = read_joint_states(&fixtures().join("wrong_schema.mcap"), "/joint_states")
         .expect_err("wrong schema");
@@ -248,47 +267,86 @@ fn wrong_bags_give_clear_errors() {
 }
 
 #[test]
-fn every_truncation_and_random_damage_is_handled() {
-    let bytes = std::fs::read(fixtures().join("joint_states_zstd.mcap")).expect("fixture");
+fn every_truncation_keeps_a_prefix_and_is_reported() {
     let keep_js = |t: &str| t == "/joint_states";
-    let full = scan(&bytes, &keep_js).expect("mcap");
-    assert!(full.damage.is_none());
-    assert_eq!(full.messages.len(), 60);
-    let mut previous = 0;
-    for len in 8..bytes.len() {
-        let s = scan(&bytes[..len], &keep_js).expect("magic intact");
-        // A cut after the data section (in the summary) loses nothing and is not damage.
-        assert!(
-            s.damage.is_some() || s.messages.len() == 60,
-            "cut at {len} not reported"
-        );
-        // Prefix property, and cutting later never yields fewer messages.
-        assert_eq!(
-            s.messages[..],
-            full.messages[..s.messages.len()],
-            "cut at {len}"
-        );
-        assert!(s.messages.len() >= previous, "cut at {len}");
-        previous = s.messages.len();
+    for (name, count) in [
+        ("joint_states_lz4_short_names.mcap", 40),
+        ("joint_states_unchunked.mcap", 20),
+        ("joint_states_zstd.mcap", 60),
+    ] {
+        let bytes = std::fs::read(fixtures().join(name)).expect("fixture");
+        let full = scan(&bytes, &keep_js).expect("mcap");
+        assert!(full.damage.is_none());
+        assert_eq!(full.messages.len(), count);
+        let mut previous = 0;
+        for len in 8..bytes.len() {
+            let s = scan(&bytes[..len], &keep_js).expect("magic intact");
+            // A cut after the data section (in the summary) loses nothing and is not damage.
+            match &s.damage {
+                Some(d) => {
+                    assert_eq!(d.kind, DamageKind::Truncated, "{name} cut at {len}: {d}");
+                    assert_eq!(d.len, len as u64);
+                }
+                None => assert_eq!(s.messages.len(), count, "{name} cut at {len} not reported"),
+            }
+            // Prefix property, and cutting later never yields fewer messages.
+            let n = s.messages.len();
+            assert_eq!(s.messages[..], full.messages[..n], "{name} cut at {len}");
+            assert!(n >= previous, "{name} cut at {len}");
+            previous = n;
+        }
+        assert_eq!(previous, count);
     }
-    assert_eq!(previous, 60);
+}
+
+#[test]
+fn random_byte_damage_never_alters_or_silently_drops_chunked_messages() {
+    let keep_js = |t: &str| t == "/joint_states";
     let mut rng = StdRng::seed_from_u64(5);
-    let mut damaged = 0;
-    for _ in 0..3000 {
-        let mut b = bytes.clone();
-        for _ in 0..rng.random_range(1..4) {
-            let i = rng.random_range(8..b.len());
-            b[i] = rng.random();
+    for (name, chunked) in [
+        ("joint_states_zstd.mcap", true),
+        ("joint_states_lz4_short_names.mcap", true),
+        ("joint_states_unchunked.mcap", false),
+    ] {
+        let bytes = std::fs::read(fixtures().join(name)).expect("fixture");
+        let original = scan(&bytes, &keep_js).expect("mcap").messages;
+        let (mut damaged, mut kept) = (0, 0);
+        for _ in 0..1500 {
+            let mut b = bytes.clone();
+            for _ in 0..rng.random_range(1..4) {
+                let i = rng.random_range(8..b.len());
+                b[i] = rng.random();
+            }
+            let s = scan(&b, &keep_js).expect("magic intact");
+            damaged += usize::from(s.damage.is_some());
+            kept += s.messages.len();
+            if !chunked {
+                continue; // unchunked records carry no CRC: only "no panic" holds
+            }
+            // In CRC-checked chunks, whatever the damage, what is kept is a subsequence of
+            // what was written (never altered bytes) and any loss is reported.
+            let mut rest = original.iter();
+            for m in &s.messages {
+                let found = rest.any(|o| o == m);
+                assert!(found, "{name}: altered message kept: {:?}", s.damage);
+            }
+            let n = s.messages.len();
+            assert!(
+                n == original.len() || s.damage.is_some(),
+                "{name}: {n}, no damage"
+            );
         }
-        let s = scan(&b, &keep_js).expect("magic intact");
-        damaged += usize::from(s.damage.is_some());
-        // Chunks are CRC-checked: what is kept is what was written, unless the damage
-        // hit a message header (log time, sequence) inside an unverifiable region.
-        for m in &s.messages {
-            let _ = decode::<JointState>(&m.data);
+        if chunked {
+            assert!(
+                damaged > 1000,
+                "{name}: only {damaged} of 1500 mutations detected"
+            );
         }
+        assert!(
+            kept > 1500 * original.len() / 4,
+            "{name}: only {kept} messages kept"
+        );
     }
-    assert!(damaged > 2000, "only {damaged} of 3000 mutations detected");
 }
 
 fn run_check(bag: &Path, expected: &Path) -> String {

@@ -1,11 +1,11 @@
 //! Sans-IO scan of one MCAP byte buffer: channels, messages and where the file broke.
 //!
 //! The scan streams through the data section with `mcap`'s sans-IO reader, feeding it only
-//! the bytes it asks for, so the position of a failure is known. A file that simply ends
-//! early (a recorder that was killed) keeps every complete message, including those of a
-//! partly written chunk. Any other failure (bad chunk CRC, undecompressable chunk, garbled
-//! record) triggers a second, stricter pass that only yields messages from chunks whose CRC
-//! checked out, so corrupted bytes never reach the decoders.
+//! the bytes it asks for, so the position of a failure is known. On any failure a second,
+//! stricter pass yields only messages from chunks whose CRC checked out, so corrupted bytes
+//! (bad chunk CRC, undecompressable chunk, garbled record) never reach the decoders. A file
+//! that simply ends early (a recorder that was killed) keeps every complete message,
+//! including those of a partly written last chunk.
 
 use mcap::records::Record;
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
@@ -72,7 +72,7 @@ impl fmt::Display for Damage {
         };
         write!(
             f,
-            "{what}: {} near byte {} of {}; {} messages before it were kept",
+            "{what}: {} near byte {} of {}; {} messages (all topics) before it were kept",
             self.detail, self.offset, self.len, self.messages_before
         )
     }
@@ -101,6 +101,9 @@ pub fn topic_matches(wanted: &str, actual: &str) -> bool {
     wanted == actual || wanted.trim_start_matches('/') == actual.trim_start_matches('/')
 }
 
+/// Largest decompressed chunk accepted by the strict pass (rosbag2 writes 768 KiB chunks).
+const MAX_CHUNK_BYTES: usize = 256 << 20;
+
 const MAGIC: &[u8] = &[0x89, b'M', b'C', b'A', b'P', 0x30, b'\r', b'\n'];
 
 /// Scans `bytes`; `keep(topic)` selects whose messages are kept, all are counted.
@@ -109,29 +112,63 @@ pub fn scan(bytes: &[u8], keep: &dyn Fn(&str) -> bool) -> Result<Scan, NotMcap> 
         return Err(NotMcap);
     }
     let first = scan_pass(bytes, keep, false);
-    match &first.damage {
-        Some(d) if d.kind == DamageKind::Corrupt => Ok(scan_pass(bytes, keep, true)),
-        _ => Ok(first),
+    if first.damage.is_none() {
+        return Ok(first);
+    }
+    // The strict pass yields only chunks whose CRC checked out. If it also stops because
+    // the file ends, the streaming pass's extra messages (from the partly written last
+    // chunk) are intact bytes and are kept; if it found corruption (a damaged length can
+    // look like a truncation to the streaming pass), only verified chunks are kept.
+    let second = scan_pass(bytes, keep, true);
+    let truncated = second
+        .damage
+        .as_ref()
+        .is_some_and(|d| d.kind == DamageKind::Truncated);
+    if truncated && first.messages.starts_with(&second.messages) {
+        Ok(first)
+    } else {
+        Ok(second)
     }
 }
 
-fn damage_kind(e: &McapError) -> DamageKind {
+fn classify(e: &McapError) -> (DamageKind, String) {
     match e {
-        McapError::UnexpectedEof => DamageKind::Truncated,
-        _ => DamageKind::Corrupt,
+        McapError::UnexpectedEof => (
+            DamageKind::Truncated,
+            "the file ends inside a record".into(),
+        ),
+        // The limit is the file length, so the record cannot fit in the file.
+        McapError::RecordTooLarge { opcode, len } => (
+            DamageKind::Truncated,
+            format!("a record (opcode {opcode:#04x}) of {len} bytes runs past the end of the file"),
+        ),
+        _ => (DamageKind::Corrupt, e.to_string()),
     }
 }
 
 fn scan_pass(bytes: &[u8], keep: &dyn Fn(&str) -> bool, prevalidate: bool) -> Scan {
+    // Bounds what a damaged length field can make the reader allocate. Records cannot be
+    // longer than the file; a prevalidated chunk is checked against this limit also for its
+    // decompressed size, which compression lets exceed the file size.
+    let limit = if prevalidate {
+        bytes.len().max(MAX_CHUNK_BYTES)
+    } else {
+        bytes.len()
+    };
     let options = LinearReaderOptions::default()
         .with_validate_chunk_crcs(true)
+        .with_validate_data_section_crc(true)
         .with_prevalidate_chunk_crcs(prevalidate)
-        .with_record_length_limit(bytes.len());
+        .with_record_length_limit(limit);
     let mut reader = LinearReader::new_with_options(options);
     let mut out = Scan::default();
     let mut schemas: BTreeMap<u16, ScannedSchema> = BTreeMap::new();
     let mut total: u64 = 0;
     let mut fed = 0usize;
+    // After the data end record only the statistics are of interest; damage there loses
+    // no message and is ignored.
+    let mut in_summary = false;
+    let mut counted: Option<u64> = None;
     let fail = |out: &mut Scan, kind, fed: usize, total, detail: String| {
         out.damage = Some(Damage {
             kind,
@@ -143,8 +180,10 @@ fn scan_pass(bytes: &[u8], keep: &dyn Fn(&str) -> bool, prevalidate: bool) -> Sc
     };
     while let Some(event) = reader.next_event() {
         let (opcode, data) = match event {
+            Err(_) if in_summary => break,
             Err(e) => {
-                fail(&mut out, damage_kind(&e), fed, total, e.to_string());
+                let (kind, detail) = classify(&e);
+                fail(&mut out, kind, fed, total, detail);
                 break;
             }
             Ok(LinearReadEvent::ReadRequest(need)) => {
@@ -158,12 +197,19 @@ fn scan_pass(bytes: &[u8], keep: &dyn Fn(&str) -> bool, prevalidate: bool) -> Sc
         };
         let record = match mcap::parse_record(opcode, data) {
             Ok(r) => r,
+            Err(_) if in_summary => break,
             Err(e) => {
                 let detail = format!("unreadable record (opcode {opcode:#04x}): {e}");
                 fail(&mut out, DamageKind::Corrupt, fed, total, detail);
                 break;
             }
         };
+        if in_summary {
+            if let Record::Statistics(stats) = record {
+                counted = Some(stats.message_count);
+            }
+            continue;
+        }
         match record {
             Record::Header(h) => out.profile = Some(h.profile),
             Record::Schema { header, data } => {
@@ -224,11 +270,22 @@ fn scan_pass(bytes: &[u8], keep: &dyn Fn(&str) -> bool, prevalidate: bool) -> Sc
                     });
                 }
             }
-            // Everything after the data section repeats what was read (summary) or is an
-            // index; the messages are complete here.
-            Record::DataEnd(_) => break,
+            // The messages are complete here; the summary repeats schemas and channels.
+            Record::DataEnd(_) => in_summary = true,
             _ => {}
         }
+    }
+    // A record whose opcode was damaged into an unknown one is skipped by the reader; the
+    // statistics of an intact summary reveal the loss.
+    match counted {
+        Some(n) if out.damage.is_none() && n != total => {
+            let detail = format!(
+                "the summary counts {n} messages but {total} are readable (a damaged record \
+                 was skipped)"
+            );
+            fail(&mut out, DamageKind::Corrupt, fed, total, detail);
+        }
+        _ => {}
     }
     out
 }

@@ -98,7 +98,7 @@ def write_plain(path, topic, schema_name, schema_encoding, schema_text, message_
                 items, encoder, chunked=True, metadata=None):
     with open(path, "wb") as f:
         w = McapWriter(f, chunk_size=1024, compression=CompressionType.ZSTD,
-                       use_chunking=chunked)
+                       use_chunking=chunked, enable_data_crcs=True)
         w.start(profile="ros2", library="bag_make_fixtures")
         sid = w.register_schema(schema_name, schema_encoding, schema_text.encode())
         cid = w.register_channel(topic, message_encoding, sid, metadata or {})
@@ -160,7 +160,7 @@ def main(out_dir):
         "topic": "/joint_states", "schema": "sensor_msgs/JointState",
         "messages": expected(items), "other_topics": {"/chatter": 4}}
 
-    # 3. Unchunked, uncompressed, with rosbag2 QoS metadata.
+    # 3. Unchunked, uncompressed (data section CRC only), with rosbag2 QoS metadata.
     items = joint_states(20, with_velocity=False)
     write_plain(out / "joint_states_unchunked.mcap", "/joint_states",
                 "sensor_msgs/msg/JointState", "ros2msg", JOINT_STATE_LONG, "cdr", items,
