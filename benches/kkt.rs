@@ -50,7 +50,12 @@ fn bench_backend(
 }
 
 fn kkt(c: &mut Criterion) {
-    bench_backend(c, "banded_stage_order", || Box::new(BandedLdlt::new()), true);
+    bench_backend(
+        c,
+        "banded_stage_order",
+        || Box::new(BandedLdlt::new()),
+        true,
+    );
     bench_backend(c, "banded_rcm", || Box::new(BandedLdlt::new()), false);
 }
 

@@ -116,8 +116,9 @@ impl JointSample {
     /// Position and velocity (if any) of the joint called `name`.
     pub fn joint(&self, name: &str) -> Option<(f64, Option<f64>)> {
         let i = self.names.iter().position(|n| n == name)?;
-        let v = self.velocity.as_ref().map(|v| v[i]);
-        Some((self.position[i], v))
+        // `get`: the fields are public, so the length invariant is not guaranteed here.
+        let p = *self.position.get(i)?;
+        Some((p, self.velocity.as_ref().and_then(|v| v.get(i).copied())))
     }
 
     /// The `JointState` carrying this sample (stamp from `t`; empty effort).
