@@ -91,7 +91,7 @@ pub(crate) const L_TAU: usize = 4;
 pub(crate) const L_DQN: usize = 6;
 
 pub(crate) type LocalGrad = [f64; LOCAL];
-/// Full symmetric local Hessian.
+/// Lower triangle (`[row][col]`, row >= col) of a local Hessian; the upper part is unused.
 pub(crate) type LocalHess = [[f64; LOCAL]; LOCAL];
 
 /// The variables of one node or interval, with the posture's trigonometry.
@@ -122,26 +122,25 @@ impl Local {
     }
 }
 
-/// Maps the columns of a matrix over `(q, dq, a)` to local columns, `a = (dq' - dq)/dt`.
-fn expand_accel<const R: usize>(m: &SMatrix<f64, R, 6>, inv_dt: f64) -> SMatrix<f64, R, LOCAL> {
-    let mut out = SMatrix::<f64, R, LOCAL>::zeros();
+/// Maps the columns of a matrix over `(q, dq, a)` to columns over `(q, dq, dq')`, the
+/// local variables the fingertip acceleration depends on, with `a = (dq' - dq) / dt`.
+fn expand_accel<const R: usize>(m: &SMatrix<f64, R, 6>, inv_dt: f64) -> SMatrix<f64, R, 6> {
+    let mut out = *m;
     for k in 0..2 {
-        out.set_column(L_Q + k, &m.column(k));
-        out.set_column(L_DQ + k, &(m.column(2 + k) - m.column(4 + k) * inv_dt));
-        out.set_column(L_DQN + k, &(m.column(4 + k) * inv_dt));
+        out.set_column(2 + k, &(m.column(2 + k) - m.column(4 + k) * inv_dt));
+        out.set_column(4 + k, &(m.column(4 + k) * inv_dt));
     }
     out
 }
 
-fn add_sym(h: &mut LocalHess, i: usize, j: usize, v: f64) {
-    h[i][j] += v;
-    if i != j {
-        h[j][i] += v;
-    }
+/// Adds v at (i, j) of the lower triangle (either argument order).
+fn add_lower(h: &mut LocalHess, i: usize, j: usize, v: f64) {
+    h[i.max(j)][i.min(j)] += v;
 }
 
-/// Adds `coef * (2 Jr^T r)` and, if wanted, `coef * 2 (Jr^T Jr + hr)` over the local
-/// columns `cols` (Jr and hr given over those columns).
+/// Adds `coef * (2 Jr^T r)` and, if wanted, the lower triangle of
+/// `coef * 2 (Jr^T Jr + hr)` over the local columns `cols` (ascending; Jr and hr are
+/// given over those columns).
 fn add_least_squares<const C: usize>(
     r: Vector2<f64>,
     jr: &SMatrix<f64, 2, C>,
@@ -151,18 +150,19 @@ fn add_least_squares<const C: usize>(
     grad: &mut LocalGrad,
     hess: Option<&mut LocalHess>,
 ) {
-    let g = jr.transpose() * r;
+    let c2 = 2.0 * coef;
     for (a, &ca) in cols.iter().enumerate() {
-        grad[ca] += 2.0 * coef * g[a];
+        grad[ca] += c2 * (jr[(0, a)] * r.x + jr[(1, a)] * r.y);
     }
     if let Some(h) = hess {
-        let mut m = jr.transpose() * jr;
-        if let Some(hr) = hr {
-            m += hr;
-        }
+        debug_assert!(cols.windows(2).all(|w| w[0] < w[1]));
         for (a, &ca) in cols.iter().enumerate() {
-            for (b, &cb) in cols.iter().enumerate() {
-                h[ca][cb] += 2.0 * coef * m[(a, b)];
+            for (b, &cb) in cols.iter().enumerate().take(a + 1) {
+                let mut v = jr[(0, a)] * jr[(0, b)] + jr[(1, a)] * jr[(1, b)];
+                if let Some(hr) = hr {
+                    v += hr[(a, b)];
+                }
+                h[ca][cb] += c2 * v;
             }
         }
     }
@@ -192,8 +192,8 @@ impl CostTerm {
         }
     }
 
-    /// Adds `coef` times the gradient (and, if `hess` is given, the Hessian) of `|r|^2`
-    /// with respect to the local variables.
+    /// Adds `coef` times the gradient (and, if `hess` is given, the lower triangle of the
+    /// Hessian) of `|r|^2` with respect to the local variables.
     pub(crate) fn add_derivatives(
         self,
         model: &ArmModel,
@@ -227,7 +227,7 @@ impl CostTerm {
                     for k in 0..2 {
                         h[L_DQ + k][L_DQ + k] += v;
                         h[L_DQN + k][L_DQN + k] += v;
-                        add_sym(h, L_DQ + k, L_DQN + k, -v);
+                        add_lower(h, L_DQ + k, L_DQN + k, -v);
                     }
                 }
             }
@@ -265,19 +265,12 @@ impl CostTerm {
                 let hr = hess.as_ref().map(|_| {
                     let hz =
                         model.tip_weighted_hessian(&loc.pose, TipOrder::Acceleration, loc.dq, a, r);
-                    // T^T H T with T the (q, dq, a) <- local map, H symmetric.
+                    // T^T H T with T the (q, dq, a) <- (q, dq, dq') map, H symmetric.
                     let half = expand_accel(&hz, inv_dt).transpose();
                     expand_accel(&half, inv_dt)
                 });
-                add_least_squares(
-                    r,
-                    &jr,
-                    hr.as_ref(),
-                    [0, 1, 2, 3, 4, 5, 6, 7],
-                    coef,
-                    grad,
-                    hess,
-                );
+                let cols = [L_Q, L_Q + 1, L_DQ, L_DQ + 1, L_DQN, L_DQN + 1];
+                add_least_squares(r, &jr, hr.as_ref(), cols, coef, grad, hess);
             }
             CostTerm::Torque => {
                 for k in 0..2 {
@@ -302,7 +295,7 @@ impl CostTerm {
                         h[L_DQ + k][L_DQ + k] += c2 * tau * tau;
                         h[L_TAU + k][L_TAU + k] += c2 * dq * dq;
                         // 2 (tau dq) from Jr^T Jr plus 2 r from hess r.
-                        add_sym(h, L_DQ + k, L_TAU + k, 2.0 * c2 * dq * tau);
+                        add_lower(h, L_DQ + k, L_TAU + k, 2.0 * c2 * dq * tau);
                     }
                 }
             }

@@ -34,7 +34,8 @@ impl Posture {
     pub fn new(q: [f64; 2]) -> Self {
         let (s1, c1) = q[0].sin_cos();
         let (s2, c2) = q[1].sin_cos();
-        let (s12, c12) = (q[0] + q[1]).sin_cos();
+        // Angle addition instead of a third sin_cos (the evaluations are dominated by them).
+        let (s12, c12) = (s1 * c2 + c1 * s2, c1 * c2 - s1 * s2);
         Posture {
             s1,
             c1,
@@ -66,6 +67,7 @@ struct LinkForm {
 }
 
 impl TipOrder {
+    #[inline(always)]
     fn link_form(self, omega: f64, alpha: f64) -> LinkForm {
         let zero = Vector2::zeros();
         match self {
@@ -155,6 +157,7 @@ impl ArmModel {
     }
 
     /// A tip quantity (position, velocity or acceleration) at a posture.
+    #[inline(always)]
     pub fn tip(&self, p: &Posture, order: TipOrder, dq: [f64; 2], a: [f64; 2]) -> Vector2<f64> {
         let omega = [dq[0], dq[0] + dq[1]];
         let alpha = [a[0], a[0] + a[1]];
@@ -167,6 +170,7 @@ impl ArmModel {
     }
 
     /// A tip quantity and its 2 x 6 Jacobian with respect to `z = (q, dq, a)`.
+    #[inline(always)]
     pub fn tip_jacobian(
         &self,
         p: &Posture,
@@ -201,6 +205,7 @@ impl ArmModel {
     }
 
     /// Hessian (6 x 6, in `z = (q, dq, a)`) of `rho^T tip(z)` for a fixed 2-vector `rho`.
+    #[inline(always)]
     pub fn tip_weighted_hessian(
         &self,
         p: &Posture,
@@ -223,15 +228,14 @@ impl ArmModel {
             let ta = l * u.dot(&perp(f.w_alpha));
             let oo = l * u.dot(&f.w_omega2);
             let link = [[tt, to, ta], [to, oo, 0.0], [ta, 0.0, 0.0]];
+            // Link 1 feeds joint 1 only; link 2 feeds both joints of every type.
             for (t1, row) in link.iter().enumerate() {
                 for (t2, &v) in row.iter().enumerate() {
-                    if v == 0.0 {
-                        continue;
-                    }
-                    for k1 in 0..=j {
-                        for k2 in 0..=j {
-                            h[(2 * t1 + k1, 2 * t2 + k2)] += v;
-                        }
+                    h[(2 * t1, 2 * t2)] += v;
+                    if j == 1 {
+                        h[(2 * t1 + 1, 2 * t2)] += v;
+                        h[(2 * t1, 2 * t2 + 1)] += v;
+                        h[(2 * t1 + 1, 2 * t2 + 1)] += v;
                     }
                 }
             }

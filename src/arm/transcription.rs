@@ -4,7 +4,7 @@
 
 use nalgebra::Vector2;
 
-use super::cost::{LocalGrad, LocalHess, LOCAL, L_DQ, L_TAU};
+use super::cost::{Local, LocalGrad, LocalHess, LOCAL, L_DQ, L_TAU};
 use super::doc::ArmDoc;
 use super::layout::{FINAL_HESSIAN, INTERVAL_HESSIAN};
 use super::model::TipOrder;
@@ -14,13 +14,12 @@ impl ArmDoc {
     /// Local objective gradient (and Hessian, scaled by `obj_factor`) of block i.
     fn local_objective(
         &self,
-        x: &[f64],
+        loc: &Local,
         i: usize,
         obj_factor: f64,
         grad: &mut LocalGrad,
         mut hess: Option<&mut LocalHess>,
     ) {
-        let loc = self.local(x, i);
         for k in self.terms_at(i) {
             let coef = obj_factor * self.coef[k.index()];
             if coef != 0.0 {
@@ -90,7 +89,7 @@ impl Nlp for ArmDoc {
         grad.fill(0.0);
         for i in 0..=self.layout.intervals {
             let mut g: LocalGrad = [0.0; LOCAL];
-            self.local_objective(x, i, 1.0, &mut g, None);
+            self.local_objective(&self.local(x, i), i, 1.0, &mut g, None);
             self.scatter_gradient(i, &g, grad);
         }
     }
@@ -179,42 +178,44 @@ impl Nlp for ArmDoc {
         for i in 0..l.intervals {
             let mut g: LocalGrad = [0.0; LOCAL];
             let mut h: LocalHess = [[0.0; LOCAL]; LOCAL];
-            self.local_objective(x, i, obj_factor, &mut g, Some(&mut h));
+            let loc = self.local(x, i);
+            self.local_objective(&loc, i, obj_factor, &mut g, Some(&mut h));
             // The velocity rows are dq' - dq - dt FD: their Hessian is that of
             // (-dt lambda)^T FD over (q_i, dq_i, tau_i).
             let row = l.row_dyn_dq(i);
             let lam = Vector2::new(-dt * lambda[row], -dt * lambda[row + 1]);
-            let loc = self.local(x, i);
             let hfd = self
                 .model
                 .forward_dynamics_hessian_at(&loc.pose, loc.dq, loc.tau, lam);
-            for r in 0..L_TAU + 2 {
-                for c in 0..L_TAU + 2 {
-                    h[r][c] += hfd[(r, c)];
+            for (r, row) in h.iter_mut().enumerate().take(L_TAU + 2) {
+                for (c, v) in row.iter_mut().enumerate().take(r + 1) {
+                    *v += hfd[(r, c)];
                 }
             }
-            for &(r, c) in &INTERVAL_HESSIAN {
-                values[at] = h[r][c];
-                at += 1;
+            let out = &mut values[at..at + INTERVAL_HESSIAN.len()];
+            for (v, &(r, c)) in out.iter_mut().zip(&INTERVAL_HESSIAN) {
+                *v = h[r][c];
             }
+            at += INTERVAL_HESSIAN.len();
         }
         let mut g: LocalGrad = [0.0; LOCAL];
         let mut h: LocalHess = [[0.0; LOCAL]; LOCAL];
-        self.local_objective(x, l.intervals, obj_factor, &mut g, Some(&mut h));
         let loc = self.local(x, l.intervals);
+        self.local_objective(&loc, l.intervals, obj_factor, &mut g, Some(&mut h));
         let rho = Vector2::new(lambda[l.row_final_px()], 0.0);
         let hp =
             self.model
                 .tip_weighted_hessian(&loc.pose, TipOrder::Position, [0.0; 2], [0.0; 2], rho);
-        for r in 0..2 {
-            for c in 0..2 {
-                h[r][c] += hp[(r, c)];
+        for (r, row) in h.iter_mut().enumerate().take(2) {
+            for (c, v) in row.iter_mut().enumerate().take(r + 1) {
+                *v += hp[(r, c)];
             }
         }
-        for &(r, c) in &FINAL_HESSIAN {
-            values[at] = h[r][c];
-            at += 1;
+        let out = &mut values[at..at + FINAL_HESSIAN.len()];
+        for (v, &(r, c)) in out.iter_mut().zip(&FINAL_HESSIAN) {
+            *v = h[r][c];
         }
+        at += FINAL_HESSIAN.len();
         debug_assert_eq!(at, self.hess_pattern.nnz());
     }
 
