@@ -23,14 +23,7 @@ impl ArmDoc {
         for k in self.terms_at(i) {
             let coef = obj_factor * self.coef[k.index()];
             if coef != 0.0 {
-                k.add_derivatives(
-                    &self.model,
-                    &loc,
-                    &self.ctx,
-                    coef,
-                    grad,
-                    hess.as_deref_mut(),
-                );
+                k.add_derivatives(&self.model, loc, &self.ctx, coef, grad, hess.as_deref_mut());
             }
         }
     }
