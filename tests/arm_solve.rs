@@ -109,14 +109,14 @@ fn ipopt_optima_are_reproduced_with_every_kkt_backend() {
                 );
             }
             let tr = doc.trajectory(&sol.x);
-            let dq_max =
+            let q_diff =
                 tr.q.iter()
                     .zip(&case.q)
                     .flat_map(|(a, b)| [(a[0] - b[0]).abs(), (a[1] - b[1]).abs()])
                     .fold(0.0f64, f64::max);
-            assert!(dq_max < 1e-6, "{what}: joint angles differ by {dq_max} rad");
+            assert!(q_diff < 1e-6, "{what}: joint angles differ by {q_diff} rad");
             eprintln!(
-                "{what}: {} iterations, objective rel. diff {rel:.1e}, max |q - q_ipopt| {dq_max:.1e}",
+                "{what}: {} iterations, objective {rel:.1e} rel., q {q_diff:.1e} rad",
                 sol.stats.iterations
             );
         }

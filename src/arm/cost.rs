@@ -3,7 +3,7 @@
 //! Every raw cost is `C_k = dt * sum_i |r_k(i)|^2` for a small residual `r_k(i)` of one
 //! node (`i = 0..N`) or one interval (`i = 0..N-1`); see [`CostTerm`]. Derivatives are
 //! those of `|r|^2`: gradient `2 Jr^T r`, Hessian `2 Jr^T Jr + 2 hess(r_fixed^T r)`, in
-//! the variables of one interval, [`Local`], ordered `(q_i, dq_i, tau_i, dq_{i+1})`.
+//! the variables of one interval, ordered `(q_i, dq_i, tau_i, dq_{i+1})`.
 
 use nalgebra::{SMatrix, Vector2};
 use serde::{Deserialize, Serialize};

@@ -128,7 +128,8 @@ impl Layout {
         self.num_constraints() - 1
     }
 
-    /// Global index of local variable `l` (see [`super::cost::Local`]) of interval `i`.
+    /// Global index of local variable `l` of interval `i`; the local order is
+    /// `(q_i, dq_i, tau_i, dq_{i+1})`.
     pub fn local(&self, i: usize, l: usize) -> usize {
         debug_assert!(l < LOCAL);
         if l < L_DQN {
