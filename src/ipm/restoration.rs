@@ -1,13 +1,14 @@
 //! A minimal feasibility restoration phase: a primal-dual barrier Levenberg-Marquardt
-//! (Gauss-Newton) method on
+//! method (Newton with the exact Hessian of `||c||^2 / 2`, shifted for the right inertia,
+//! Gauss-Newton as fallback) on
 //!
 //! ```text
 //!   min_x 1/2 ||c(x)||^2 - mu_r sum ln(slacks)      (mu_r -> 0, bounds kept by the barrier)
 //! ```
 //!
-//! Each step solves `[rho I + Sigma_r, J^T; J, -I] [dx; v] = [mu_r/s_l - mu_r/s_u; -c]`,
-//! i.e. `(J^T J + rho I + Sigma_r) dx = -(J^T c - mu_r/s_l + mu_r/s_u)`, in the same KKT
-//! pattern (inertia (n, m, 0) by construction). It returns to the main algorithm as soon
+//! Each step solves `[W + rho I + Sigma_r, J^T; J, -I] [dx; v] = [mu_r/s_l - mu_r/s_u; -c]`
+//! with `W = sum_i c_i hess c_i`, i.e. `(J^T J + W + rho I + Sigma_r) dx = -(J^T c -
+//! mu_r/s_l + mu_r/s_u)`, in the same KKT pattern. It returns to the main algorithm as soon
 //! as the constraint violation is reduced and the main filter accepts the point, and
 //! reports local infeasibility at a stationary point of `||c||^2` with `c != 0`.
 
@@ -30,6 +31,10 @@ pub(super) enum RestorationOutcome {
 const STALL_TOL: f64 = 10.0 * f64::EPSILON;
 const STALL_ITERS: usize = 5;
 const ARMIJO: f64 = 1e-4;
+/// Filter resets allowed per solve when the restoration phase ends nearly feasible.
+const MAX_FILTER_RESETS: usize = 5;
+/// Bound multipliers above this after restoration are reset (IPOPT's default).
+const BOUND_MULT_RESET: f64 = 1e3;
 
 impl Workspace {
     /// Runs the restoration phase from `cur`; `iter` counts all iterations of the solve.
@@ -90,24 +95,36 @@ impl Workspace {
             while mu_r > mu_floor && stat.max(self.resto_compl(mu_r)) <= st.kappa_eps * mu_r {
                 mu_r = mu_floor.max((st.kappa_mu * mu_r).min(mu_r.powf(st.theta_mu)));
             }
-            // Gauss-Newton step.
-            for i in 0..n {
-                let mut d = rho;
-                if self.bounds.has_l[i] {
-                    d += self.resto_zl[i] / self.slack_l(&self.cur.x, i);
+            // Newton step on psi (exact Hessian J^T J + sum c_i hess c_i, shifted until the
+            // inertia is right); Gauss-Newton if the Hessian is not usable.
+            problem.eval_hessian(&self.cur.x, 0.0, &self.cur.c, &mut self.hess);
+            let mut newton = all_finite(&self.hess);
+            let mut shift = 0.0;
+            loop {
+                for i in 0..n {
+                    let mut d = rho + shift;
+                    if self.bounds.has_l[i] {
+                        d += self.resto_zl[i] / self.slack_l(&self.cur.x, i);
+                    }
+                    if self.bounds.has_u[i] {
+                        d += self.resto_zu[i] / self.slack_u(&self.cur.x, i);
+                    }
+                    self.lin.diag[i] = d;
                 }
-                if self.bounds.has_u[i] {
-                    d += self.resto_zu[i] / self.slack_u(&self.cur.x, i);
+                let hess = if newton { &self.hess } else { &self.hess_zero };
+                self.lin.kkt.fill(hess, &self.cur.jac, &self.lin.diag, 1.0);
+                self.lin.factorizations += 1;
+                match self.lin.solver.factor(&self.lin.kkt) {
+                    Ok(i) if i.positive == n && i.negative == self.m && i.zero == 0 => break,
+                    _ if newton => {
+                        self.lin.inertia_corrections += 1;
+                        shift = if shift == 0.0 { 1e-4 } else { 10.0 * shift };
+                        if shift > 1e20 {
+                            (newton, shift) = (false, 0.0);
+                        }
+                    }
+                    _ => return RestorationOutcome::Failed("restoration KKT matrix is singular"),
                 }
-                self.lin.diag[i] = d;
-            }
-            self.lin
-                .kkt
-                .fill(&self.hess_zero, &self.cur.jac, &self.lin.diag, 1.0);
-            self.lin.factorizations += 1;
-            match self.lin.solver.factor(&self.lin.kkt) {
-                Ok(i) if i.positive == n && i.negative == self.m && i.zero == 0 => {}
-                _ => return RestorationOutcome::Failed("restoration KKT matrix is singular"),
             }
             let mut dpsi = 0.0;
             for i in 0..n {
@@ -194,12 +211,17 @@ impl Workspace {
             }
             let theta = norm_1(&self.cur.c);
             let phi = self.barrier_value(self.cur.f, &self.cur.x, mu);
-            let back = theta <= st.kappa_resto * theta_start && self.filter.acceptable(theta, phi);
-            let feasible = norm_inf(&self.cur.c) <= 0.01 * st.tol;
-            if back || feasible {
+            let reduced = theta <= st.kappa_resto * theta_start;
+            let back = reduced && self.filter.acceptable(theta, phi);
+            // Nearly feasible but blocked by old filter entries: reset the filter (a
+            // limited number of times, as IPOPT), instead of wandering on the feasible set.
+            let reset = reduced
+                && (theta <= self.theta_min || norm_inf(&self.cur.c) <= 0.01 * st.tol)
+                && self.counters.filter_resets < MAX_FILTER_RESETS;
+            if back || reset {
                 if !back {
-                    // Feasible to high accuracy but blocked by old filter entries.
                     self.filter.clear();
+                    self.counters.filter_resets += 1;
                 }
                 return self.leave_restoration(problem, mu);
             }
@@ -207,19 +229,36 @@ impl Workspace {
     }
 
     /// Back in the main algorithm: gradient, bound multipliers on the central path of the
-    /// main barrier problem, and least-squares constraint multipliers.
+    /// main barrier problem, or all `bound_mult_init_val` if that would make any of them
+    /// larger than 1000 (IPOPT's `bound_mult_reset_threshold`), and least-squares constraint
+    /// multipliers.
     fn leave_restoration<P: Nlp + ?Sized>(&mut self, problem: &P, mu: f64) -> RestorationOutcome {
         problem.eval_gradient(&self.cur.x, &mut self.cur.grad);
         if !all_finite(&self.cur.grad) {
             return RestorationOutcome::Failed("gradient not finite after restoration");
         }
+        let mut largest = 0.0f64;
         for i in 0..self.n {
             if self.bounds.has_l[i] {
                 self.cur.zl[i] = mu / self.slack_l(&self.cur.x, i);
+                largest = largest.max(self.cur.zl[i]);
             }
             if self.bounds.has_u[i] {
                 self.cur.zu[i] = mu / self.slack_u(&self.cur.x, i);
+                largest = largest.max(self.cur.zu[i]);
             }
+        }
+        if largest > BOUND_MULT_RESET {
+            let z0 = self.settings.bound_mult_init_val;
+            for i in 0..self.n {
+                if self.bounds.has_l[i] {
+                    self.cur.zl[i] = z0;
+                }
+                if self.bounds.has_u[i] {
+                    self.cur.zu[i] = z0;
+                }
+            }
+            self.safeguard_bound_multipliers(mu);
         }
         self.least_squares_multipliers();
         RestorationOutcome::Success

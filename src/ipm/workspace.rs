@@ -79,6 +79,7 @@ pub(super) struct Counters {
     pub soc_steps: usize,
     pub trial_evaluations: usize,
     pub restoration_iterations: usize,
+    pub filter_resets: usize,
 }
 
 /// Solver state for one problem structure (dimensions and sparsity patterns fixed). Create
