@@ -559,3 +559,34 @@ fn soc_and_restoration_paths_reach_the_optimum() {
     let s = solve(&hs::hs039(), &settings, None);
     assert!(s.stats.inertia_corrections >= 1);
 }
+
+/// Robustness: seeded random starts in [-5, 5]^n reach a KKT point (any local optimum) of
+/// every feasible problem, with bounded iteration counts.
+#[test]
+fn random_starts_reach_kkt_points() {
+    use rand::rngs::StdRng;
+    use rand::{RngExt, SeedableRng};
+    let mut rng = StdRng::seed_from_u64(1);
+    let settings = IpmSettings::default();
+    for tp in problems::feasible() {
+        let mut p = tp.problem;
+        let mut ws = Workspace::new(&p, &settings).unwrap();
+        let mut iterations = 0;
+        for _ in 0..20 {
+            for v in p.start.iter_mut() {
+                *v = rng.random_range(-5.0..5.0);
+            }
+            let s = ws.solve(&p, None);
+            assert_eq!(
+                s.status,
+                SolveStatus::Solved,
+                "{} from {:?}",
+                p.name,
+                p.start
+            );
+            assert!(kkt_residual(&p, &s) <= 1e-7, "{}", p.name);
+            iterations += s.stats.iterations;
+        }
+        assert!(iterations <= 20 * 40, "{}: {iterations} iterations", p.name);
+    }
+}
