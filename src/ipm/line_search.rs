@@ -7,36 +7,88 @@ use crate::nlp::Nlp;
 /// Relative slack for rounding errors in the objective comparisons (IPOPT's Compare_le).
 const ROUNDING: f64 = 10.0 * f64::EPSILON;
 
+/// `sum ln(s_i)` with a single logarithm: the mantissas of the `s_i` are multiplied and
+/// their binary exponents summed (the barrier term is evaluated at every trial point, and
+/// one `ln` per bound dominated its cost).
+#[derive(Default)]
+pub(super) struct LnSum {
+    mantissa: f64,
+    exponent: i64,
+    count: u32,
+    /// Logarithms of subnormal values, added directly.
+    direct: f64,
+}
+
+impl LnSum {
+    const RENORMALIZE: u32 = 256;
+
+    /// Adds `ln(s)`; false (and nothing added) unless `s` is positive and finite.
+    #[inline]
+    pub fn add(&mut self, s: f64) -> bool {
+        if !(s > 0.0 && s.is_finite()) {
+            return false;
+        }
+        let bits = s.to_bits();
+        let biased = ((bits >> 52) & 0x7ff) as i64;
+        if biased == 0 {
+            self.direct += s.ln();
+            return true;
+        }
+        if self.count == 0 {
+            self.mantissa = 1.0;
+        }
+        // s = m 2^(biased - 1023) with m in [1, 2).
+        self.mantissa *= f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
+        self.exponent += biased - 1023;
+        self.count += 1;
+        if self.count % Self::RENORMALIZE == 0 {
+            // Keep the running product in [1, 2): at most 2^256 in between.
+            let b = self.mantissa.to_bits();
+            self.exponent += ((b >> 52) & 0x7ff) as i64 - 1023;
+            self.mantissa = f64::from_bits((b & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
+        }
+        true
+    }
+
+    pub fn value(&self) -> f64 {
+        let prod = if self.count == 0 {
+            0.0
+        } else {
+            self.mantissa.ln()
+        };
+        prod + self.exponent as f64 * std::f64::consts::LN_2 + self.direct
+    }
+}
+
 impl Workspace {
     /// Barrier objective `phi_mu` at `x` with objective value `f`; +inf outside the
     /// bounds' interior.
     pub(super) fn barrier_value(&self, f: f64, x: &[f64], mu: f64) -> f64 {
         let kd = self.settings.kappa_d * mu;
-        let mut phi = f;
+        let mut logs = LnSum::default();
+        let mut damping = 0.0;
         for i in 0..self.n {
             let (hl, hu) = (self.bounds.has_l[i], self.bounds.has_u[i]);
             if hl {
                 let s = self.slack_l(x, i);
-                if s.is_nan() || s <= 0.0 {
+                if !logs.add(s) {
                     return f64::INFINITY;
                 }
-                phi -= mu * s.ln();
                 if !hu {
-                    phi += kd * s;
+                    damping += s;
                 }
             }
             if hu {
                 let s = self.slack_u(x, i);
-                if s.is_nan() || s <= 0.0 {
+                if !logs.add(s) {
                     return f64::INFINITY;
                 }
-                phi -= mu * s.ln();
                 if !hl {
-                    phi += kd * s;
+                    damping += s;
                 }
             }
         }
-        phi
+        f - mu * logs.value() + kd * damping
     }
 
     /// Largest `alpha <= 1` with `s(x + alpha dx) >= (1 - tau) s(x)` at `cur`.
@@ -292,5 +344,31 @@ impl Workspace {
             theta_old = theta_t;
         }
         None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::LnSum;
+
+    #[test]
+    fn ln_sum_matches_the_sum_of_logarithms() {
+        let mut values = vec![1e-300, 3e-310, 1.0, 2.0, 0.75, 1e19, 7.5e-9, 123.456];
+        // Enough factors to pass several renormalisations.
+        values.extend((1..2000).map(|k| 0.5 + (k as f64 * 0.618).fract() * 1e3));
+        let mut s = LnSum::default();
+        let mut direct = 0.0;
+        for &v in &values {
+            assert!(s.add(v));
+            direct += v.ln();
+        }
+        assert!(
+            (s.value() - direct).abs() <= 1e-12 * direct.abs(),
+            "{} {}",
+            s.value(),
+            direct
+        );
+        assert!(!s.add(0.0) && !s.add(-1.0) && !s.add(f64::NAN) && !s.add(f64::INFINITY));
+        assert_eq!(LnSum::default().value(), 0.0);
     }
 }
