@@ -41,7 +41,7 @@ impl LnSum {
         self.mantissa *= f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
         self.exponent += biased - 1023;
         self.count += 1;
-        if self.count % Self::RENORMALIZE == 0 {
+        if self.count.is_multiple_of(Self::RENORMALIZE) {
             // Keep the running product in [1, 2): at most 2^256 in between.
             let b = self.mantissa.to_bits();
             self.exponent += ((b >> 52) & 0x7ff) as i64 - 1023;
