@@ -590,3 +590,11 @@ fn random_starts_reach_kkt_points() {
         assert!(iterations <= 20 * 40, "{}: {iterations} iterations", p.name);
     }
 }
+
+#[test]
+fn workspace_and_solution_are_send() {
+    fn send<T: Send>() {}
+    send::<Workspace>();
+    send::<Solution>();
+    send::<IpmSettings>();
+}

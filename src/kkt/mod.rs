@@ -77,8 +77,9 @@ pub fn make_solver(backend: KktBackend, ordering_available: bool) -> Box<dyn Kkt
     }
 }
 
-/// A linear solver for the quasi-definite KKT matrix.
-pub trait KktSolver {
+/// A linear solver for the quasi-definite KKT matrix. `Send` so that a solver workspace
+/// can move to another thread (e.g. a blocking task of the node).
+pub trait KktSolver: Send {
     /// Symbolic analysis for the pattern of `k`; `ordering` is an elimination order of
     /// `0..n+m` (see [`crate::nlp::Nlp::kkt_ordering`]) or `None` for the back end's own.
     fn analyze(&mut self, k: &KktMatrix, ordering: Option<&[usize]>) -> Result<(), KktError>;
