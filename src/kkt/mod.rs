@@ -15,9 +15,11 @@
 use crate::nlp::SparsityPattern;
 
 pub mod banded;
+pub mod faer_ldlt;
 pub mod ordering;
 
 pub use banded::BandedLdlt;
+pub use faer_ldlt::FaerLdlt;
 
 /// Numbers of positive, negative and zero pivots of a factorisation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -62,6 +64,17 @@ pub enum KktBackend {
     /// Banded when the problem supplies a stage ordering, otherwise faer.
     #[default]
     Auto,
+}
+
+/// The back end the IPM uses: [`KktBackend::FaerLdlt`] always gives faer's sparse LDL^T;
+/// [`KktBackend::Banded`] the envelope LDL^T of [`banded`] (in the problem's ordering, or
+/// reverse Cuthill-McKee without one); [`KktBackend::Auto`] the envelope LDL^T when the
+/// problem supplies a stage ordering, faer otherwise.
+pub fn make_solver(backend: KktBackend, ordering_available: bool) -> Box<dyn KktSolver> {
+    match (backend, ordering_available) {
+        (KktBackend::FaerLdlt, _) | (KktBackend::Auto, false) => Box::new(FaerLdlt::new()),
+        (KktBackend::Banded, _) | (KktBackend::Auto, true) => Box::new(BandedLdlt::new()),
+    }
 }
 
 /// A linear solver for the quasi-definite KKT matrix.
