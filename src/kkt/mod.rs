@@ -67,13 +67,13 @@ pub enum KktBackend {
 }
 
 /// The back end the IPM uses: [`KktBackend::FaerLdlt`] always gives faer's sparse LDL^T;
-/// [`KktBackend::Banded`] the envelope LDL^T of [`banded`] (in the problem's ordering, or
-/// reverse Cuthill-McKee without one); [`KktBackend::Auto`] the envelope LDL^T when the
-/// problem supplies a stage ordering, faer otherwise.
+/// [`KktBackend::Banded`] and [`KktBackend::Auto`] (when the problem supplies a stage
+/// ordering) use the structure-exploiting envelope LDL^T of [`banded`].
 pub fn make_solver(backend: KktBackend, ordering_available: bool) -> Box<dyn KktSolver> {
     match (backend, ordering_available) {
-        (KktBackend::FaerLdlt, _) | (KktBackend::Auto, false) => Box::new(FaerLdlt::new()),
+        (KktBackend::FaerLdlt, _) => Box::new(FaerLdlt::new()),
         (KktBackend::Banded, _) | (KktBackend::Auto, true) => Box::new(BandedLdlt::new()),
+        (KktBackend::Auto, false) => Box::new(FaerLdlt::new()),
     }
 }
 
