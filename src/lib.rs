@@ -14,6 +14,7 @@
 //! - [`node`]: the ROS 2 node and the pipeline it shares with the replay harness.
 
 pub mod arm;
+pub mod bench;
 pub mod bag;
 pub mod ioc;
 pub mod ipm;
