@@ -71,6 +71,8 @@ struct Analysed {
     column: Vec<f64>,
     work: Vec<f64>,
     factored: bool,
+    /// Whether the AVX2 build of the kernels runs on this CPU.
+    avx2: bool,
 }
 
 impl BandedLdlt {
@@ -220,7 +222,8 @@ fn classify(d: f64, magnitude: f64, inertia: &mut Inertia) -> f64 {
 /// rank-2 update to the rows `j+2..=last[j+1]` (independent short axpys, no reduction
 /// chain, each stored entry loaded once per two multiply-adds). Entry (i, k) of the
 /// envelope is `env[base[i] + k]` for `first[i] <= k <= i`.
-fn factor_kernel(st: &mut Analysed) -> Inertia {
+#[inline(always)]
+fn factor_body(st: &mut Analysed) -> Inertia {
     let dim = st.dim;
     let mut inertia = Inertia::default();
     let env = &mut st.env[..];
@@ -296,6 +299,86 @@ fn factor_kernel(st: &mut Analysed) -> Inertia {
     inertia
 }
 
+/// One substitution pass pair for one right-hand side already permuted into `w`.
+#[inline(always)]
+fn solve_body(st: &Analysed, w: &mut [f64]) {
+    let dim = st.dim;
+    assert!(w.len() == dim && st.first.len() == dim && st.row_start.len() == dim + 1);
+    assert!(st.inv_d.len() == dim && st.row_start[dim] == st.env.len());
+    // SAFETY: analysis guarantees `first[i] <= i` and row i stores `i - first[i] + 1`
+    // entries at `row_start[i]..row_start[i + 1]`, so both slices below are in bounds.
+    unsafe {
+        // L y = b (unit lower triangular), row by row.
+        for i in 0..dim {
+            let fi = *st.first.get_unchecked(i);
+            let start = *st.row_start.get_unchecked(i);
+            let l = st.env.get_unchecked(start..start + (i - fi));
+            let s = dot(l, w.get_unchecked(fi..i));
+            *w.get_unchecked_mut(i) -= s;
+        }
+        for (wk, &inv) in w.iter_mut().zip(&st.inv_d) {
+            *wk *= inv;
+        }
+        // L^T x = y, column i of L^T is row i of L.
+        for i in (0..dim).rev() {
+            let fi = *st.first.get_unchecked(i);
+            let start = *st.row_start.get_unchecked(i);
+            let l = st.env.get_unchecked(start..start + (i - fi));
+            let xi = *w.get_unchecked(i);
+            for (wk, &lk) in w.get_unchecked_mut(fi..i).iter_mut().zip(l) {
+                *wk -= lk * xi;
+            }
+        }
+    }
+}
+
+/// The kernels compiled for AVX2 (4-wide vectors) when the CPU has it. Element-wise
+/// operations and the fixed 4-accumulator dot product give bit-identical results on both
+/// paths (no fused multiply-add is enabled).
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::{factor_body, solve_body, Analysed, Inertia};
+
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn factor(st: &mut Analysed) -> Inertia {
+        factor_body(st)
+    }
+
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn solve(st: &Analysed, w: &mut [f64]) {
+        solve_body(st, w)
+    }
+}
+
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+fn factor_kernel(st: &mut Analysed) -> Inertia {
+    #[cfg(target_arch = "x86_64")]
+    if st.avx2 {
+        // SAFETY: `avx2` is set only when the running CPU supports AVX2.
+        return unsafe { avx2::factor(st) };
+    }
+    factor_body(st)
+}
+
+fn solve_kernel(st: &Analysed, w: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if st.avx2 {
+        // SAFETY: as in `factor_kernel`.
+        return unsafe { avx2::solve(st, w) };
+    }
+    solve_body(st, w)
+}
+
 impl KktSolver for BandedLdlt {
     fn analyze(&mut self, k: &KktMatrix, ordering: Option<&[usize]>) -> Result<(), KktError> {
         validate_pattern(k)?;
@@ -352,6 +435,7 @@ impl KktSolver for BandedLdlt {
             column: vec![0.0; 2 * (band + 1)],
             work: vec![0.0; dim],
             factored: false,
+            avx2: has_avx2(),
         });
         Ok(())
     }
@@ -394,34 +478,17 @@ impl KktSolver for BandedLdlt {
         if dim == 0 {
             return Ok(());
         }
+        let mut w = std::mem::take(&mut st.work);
         for b in rhs.chunks_exact_mut(dim) {
-            let w = &mut st.work;
             for (wk, &p) in w.iter_mut().zip(&st.perm) {
                 *wk = b[p];
             }
-            // L y = b (unit lower triangular), row by row.
-            for i in 0..dim {
-                let fi = st.first[i];
-                let l = &st.env[st.row_start[i]..st.row_start[i + 1] - 1];
-                let s = dot(l, &w[fi..i]);
-                w[i] -= s;
-            }
-            for (wk, &inv) in w.iter_mut().zip(&st.inv_d) {
-                *wk *= inv;
-            }
-            // L^T x = y, column i of L^T is row i of L.
-            for i in (0..dim).rev() {
-                let fi = st.first[i];
-                let l = &st.env[st.row_start[i]..st.row_start[i + 1] - 1];
-                let xi = w[i];
-                for (wk, &lk) in w[fi..i].iter_mut().zip(l) {
-                    *wk -= lk * xi;
-                }
-            }
+            solve_kernel(st, &mut w);
             for (&wk, &p) in w.iter().zip(&st.perm) {
                 b[p] = wk;
             }
         }
+        st.work = w;
         Ok(())
     }
 }
