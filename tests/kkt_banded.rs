@@ -587,3 +587,73 @@ fn dispatcher_picks_the_banded_back_end_with_an_ordering() {
         }
     }
 }
+
+/// The arm DOC's own KKT (values at a perturbed initial point, random multipliers and
+/// barrier terms): exact against dense in the problem's stage order, and the constraint
+/// deferral removes the pivots that the order as given collapses to `-delta_c`.
+#[test]
+fn arm_doc_kkt_in_its_stage_order() {
+    use rioc::arm::{ArmConfig, ArmDoc, DocSpec};
+    use rioc::nlp::Nlp;
+    let cfg = ArmConfig::load(std::path::Path::new("config/arm.yaml")).unwrap();
+    let mut rng = StdRng::seed_from_u64(18);
+    let delta_c = 1e-8;
+    for &nodes in &[2usize, 7, 30] {
+        let doc = ArmDoc::new(
+            &cfg,
+            &DocSpec {
+                nodes,
+                ..DocSpec::default()
+            },
+        )
+        .unwrap();
+        let (n, m) = (doc.num_variables(), doc.num_constraints());
+        let (hp, jp) = (doc.hessian_pattern(), doc.jacobian_pattern());
+        let mut x = vec![0.0; n];
+        doc.initial_point(&mut x);
+        x.iter_mut().for_each(|v| *v += rng.random_range(-0.1..0.1));
+        let lambda: Vec<f64> = (0..m).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let mut hv = vec![0.0; hp.nnz()];
+        doc.eval_hessian(&x, 1.0, &lambda, &mut hv);
+        let mut jv = vec![0.0; jp.nnz()];
+        doc.eval_jacobian(&x, &mut jv);
+        // A positive definite-enough H block: barrier terms dominate the Hessian.
+        let sigma: Vec<f64> = (0..n)
+            .map(|_| 10f64.powf(rng.random_range(1.0..3.0)))
+            .collect();
+        let mut k = KktMatrix::new(&hp, &jp);
+        k.fill(&hv, &jv, &sigma, delta_c);
+        let ord = doc.kkt_ordering().unwrap();
+        check_against_dense(&k, Some(&ord), 2, &mut rng);
+        let near_delta = |s: &BandedLdlt| {
+            s.pivots()
+                .unwrap()
+                .iter()
+                .filter(|d| d.abs() < 10.0 * delta_c)
+                .count()
+        };
+        let mut as_given = BandedLdlt::with_order_as_given();
+        as_given.analyze(&k, Some(&ord)).unwrap();
+        as_given.factor(&k).unwrap();
+        let mut deferred = BandedLdlt::new();
+        deferred.analyze(&k, Some(&ord)).unwrap();
+        deferred.factor(&k).unwrap();
+        let (bad, good) = (near_delta(&as_given), near_delta(&deferred));
+        println!(
+            "N {nodes}: pivots within 10 delta_c: as given {bad}, deferred {good}; envelope {} vs {}",
+            as_given.envelope_len().unwrap(),
+            deferred.envelope_len().unwrap()
+        );
+        assert!(
+            bad >= 4,
+            "the stage order as given should collapse the initial rows"
+        );
+        assert_eq!(good, 0);
+        // Deferral costs a constant (the rows of stage 0 move), not a factor.
+        let (e0, e1) = (
+            as_given.envelope_len().unwrap(),
+            deferred.envelope_len().unwrap(),
+        );
+        assert!(e1 <= e0 + 80, "{e1} vs {e0}");
+    }
+}

@@ -317,3 +317,93 @@ pub fn run(args: &DocBenchArgs) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: DocBenchArgs,
+    }
+
+    fn parse(argv: &[&str]) -> Result<DocBenchArgs, clap::Error> {
+        Cli::try_parse_from(std::iter::once("bench").chain(argv.iter().copied())).map(|c| c.args)
+    }
+
+    #[test]
+    fn arguments_parse_and_bad_ones_are_rejected() {
+        let a = parse(&[
+            "--nodes",
+            "25,50",
+            "--backend",
+            "banded,faer_ldlt",
+            "--repeat",
+            "3",
+        ])
+        .unwrap();
+        assert_eq!(a.nodes, vec![25, 50]);
+        assert_eq!(a.backend, vec![KktBackend::Banded, KktBackend::FaerLdlt]);
+        let d = parse(&[]).unwrap();
+        assert_eq!(d.nodes, vec![25, 50, 100, 200, 400]);
+        assert_eq!(d.backend, vec![KktBackend::Auto]);
+        let err = parse(&["--backend", "mumps"]).err().unwrap().to_string();
+        assert!(err.contains("unknown KKT back end `mumps`"), "{err}");
+        assert!(parse(&["--nodes", "x"]).is_err());
+        for (argv, needle) in [
+            (&["--nodes", "1", "--no-ipopt"][..], "at least 2"),
+            (&["--repeat", "0", "--no-ipopt"][..], "--repeat"),
+            (
+                &["--config", "/nonexistent.yaml", "--no-ipopt"][..],
+                "nonexistent",
+            ),
+        ] {
+            let err = run(&parse(argv).unwrap()).unwrap_err();
+            assert!(format!("{err:#}").contains(needle), "{argv:?}: {err:#}");
+        }
+    }
+
+    #[test]
+    fn our_side_solves_and_the_table_has_every_row() {
+        let config = ArmConfig::load(Path::new("config/arm.yaml")).unwrap();
+        let spec = DocSpec {
+            nodes: 10,
+            ..DocSpec::default()
+        };
+        let banded = time_ours(&config, &spec, KktBackend::Banded, 2).unwrap();
+        let faer = time_ours(&config, &spec, KktBackend::FaerLdlt, 1).unwrap();
+        assert_eq!(banded.status, "Solved");
+        assert!(banded.iterations > 0 && banded.min_s <= banded.median_s);
+        assert!((banded.objective - faer.objective).abs() <= 1e-8 * faer.objective.abs());
+        let ipopt = SideTiming {
+            status: "Solve_Succeeded".into(),
+            iterations: 12,
+            objective: banded.objective,
+            median_s: 100.0 * banded.median_s,
+            min_s: 100.0 * banded.min_s,
+        };
+        let rows = vec![DocBenchRow {
+            nodes: 10,
+            ours: vec![(KktBackend::Banded, banded), (KktBackend::FaerLdlt, faer)],
+            ipopt: Some(ipopt),
+        }];
+        let table = format_table(&rows);
+        let lines: Vec<&str> = table.lines().collect();
+        assert_eq!(lines.len(), 3, "{table}");
+        assert!(lines[0].contains("FaerLdlt ms"), "{table}");
+        assert!(
+            lines[2].starts_with("| 10 |") && lines[2].contains("100.0 (100.0)"),
+            "{table}"
+        );
+    }
+
+    #[test]
+    fn a_missing_interpreter_is_a_clear_error() {
+        let mut args = parse(&["--nodes", "2", "--repeat", "1"]).unwrap();
+        args.python = Some(PathBuf::from("/nonexistent/python"));
+        let err = run(&args).unwrap_err();
+        assert!(format!("{err:#}").contains("--no-ipopt"), "{err:#}");
+    }
+}

@@ -23,9 +23,16 @@
 //! Cost with column heights `b_j = last(j) - j`: one factorisation does
 //! `sum_j (b_j (b_j + 1) / 2 + b_j)` multiply-adds (for a uniform half-bandwidth b about
 //! `dim b^2 / 2`); one solve does `2 sum_i (i - f(i))` multiply-adds plus `dim`
-//! multiplications. [`BandedLdlt::factor_flops`] gives the exact count after analysis. For
-//! the arm DOC at N = 50 (dim 511) this is a few 10^4 multiply-adds with no index
-//! indirection in the inner loop.
+//! multiplications. [`BandedLdlt::factor_flops`] gives the exact count after analysis.
+//! Pivots are taken two at a time (rank-2 updates: one load/store of each entry per two
+//! multiply-adds, half the loop overhead), and the kernels are also compiled for AVX2,
+//! chosen at run time.
+//!
+//! Measured for the arm DOC at N = 50 (dim 511, stage order after [`defer_constraints`]):
+//! envelope 4408 entries, half-bandwidth 15, 21.7k multiply-adds per factorisation;
+//! about 22 us per factorisation and 7 us per solve on this project's 2-core AMD EPYC
+//! machine (faer's sparse LDL^T: about 90 us). The time is linear in N. With rows this
+//! short (about 9 entries) the cost is loop overhead and latency, not arithmetic.
 
 use super::ordering::{defer_constraints, envelope_first, inverse, reverse_cuthill_mckee};
 use super::{Inertia, KktError, KktMatrix, KktSolver};
