@@ -31,8 +31,10 @@
 //! Measured for the arm DOC at N = 50 (dim 511, stage order after [`defer_constraints`]):
 //! envelope 4408 entries, half-bandwidth 15, 21.7k multiply-adds per factorisation;
 //! about 22 us per factorisation and 7 us per solve on this project's 2-core AMD EPYC
-//! machine (faer's sparse LDL^T: about 90 us). The time is linear in N. With rows this
-//! short (about 9 entries) the cost is loop overhead and latency, not arithmetic.
+//! machine, against about 50 us (AMD) or 56 us (stage order) per factorisation for faer's
+//! sparse LDL^T, whose factor has only 2825 entries: a third of the envelope is zeros.
+//! The time is linear in N. With rows this short (about 9 entries) the cost is loop
+//! overhead and latency, not arithmetic.
 
 use super::ordering::{defer_constraints, envelope_first, inverse, reverse_cuthill_mckee};
 use super::{Inertia, KktError, KktMatrix, KktSolver};
