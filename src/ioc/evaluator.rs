@@ -1,0 +1,271 @@
+//! The DOC as a function of gamma, shared by RIOC and the bilevel baseline.
+//!
+//! [`DocEvaluator`] owns the arm DOC for one observed movement, the IPM workspace (sized and
+//! analysed once), the sensitivity solver and the last solution. Every solve is warm-started
+//! from the last successful one (primal point, multipliers and a small initial barrier
+//! parameter); without one, or when a warm start fails, it starts from the observed
+//! trajectory and finally from the DOC's default guess. Every IPM call counts as one DOC
+//! solve, so both methods are charged the same way.
+
+use super::inverse_kkt::observed_trajectory;
+use super::sensitivity::{RiemannianJacobian, Sensitivity};
+use super::{
+    resample, weights_from_gamma, IocError, IocSettings, Observation, Reconstruction, NUM_GAMMA,
+};
+use crate::arm::{ArmConfig, ArmDoc, DocSpec};
+use crate::ipm::{Solution, SolveStatus, WarmStart, Workspace};
+use std::time::Instant;
+
+/// The DOC optimum `q(gamma)` for one observed movement, with warm starts and counters.
+pub struct DocEvaluator {
+    doc: ArmDoc,
+    workspace: Workspace,
+    sensitivity: Sensitivity,
+    q_obs: Vec<[f64; 2]>,
+    t0: f64,
+    x_obs: Vec<f64>,
+    warm: WarmStart,
+    warm_mu: f64,
+    last: Option<([f64; NUM_GAMMA], Solution, f64)>,
+    doc_solves: u32,
+    started: Instant,
+}
+
+impl DocEvaluator {
+    /// Resamples `obs` onto `settings.nodes` intervals and sets up the DOC ending on
+    /// `x = bar_x` (q_init the first sample, duration last minus first time). The wall
+    /// clock of [`DocEvaluator::elapsed_s`] starts here.
+    pub fn from_observation(
+        cfg: &ArmConfig,
+        settings: &IocSettings,
+        obs: &Observation,
+        bar_x: f64,
+    ) -> Result<Self, IocError> {
+        let started = Instant::now();
+        settings.validate()?;
+        let (q_obs, tf) = resample(obs, settings.nodes)?;
+        let mut ev = Self::new(cfg, settings, q_obs, obs.t[0], tf, bar_x)?;
+        ev.started = started;
+        Ok(ev)
+    }
+
+    /// The same from joint angles already on the `N+1` grid nodes over `duration` seconds
+    /// (node 0 at time `t0`).
+    pub fn new(
+        cfg: &ArmConfig,
+        settings: &IocSettings,
+        q_obs: Vec<[f64; 2]>,
+        t0: f64,
+        duration: f64,
+        bar_x: f64,
+    ) -> Result<Self, IocError> {
+        let started = Instant::now();
+        settings.validate()?;
+        if q_obs.len() < 2 {
+            return Err(IocError::BadObservation(format!(
+                "{} grid nodes, at least 2 are needed",
+                q_obs.len()
+            )));
+        }
+        if !bar_x.is_finite() {
+            return Err(IocError::BadSetting {
+                field: "bar_x",
+                reason: format!("must be finite, got {bar_x}"),
+            });
+        }
+        let spec = DocSpec {
+            q_init: q_obs[0],
+            bar_x,
+            duration,
+            nodes: q_obs.len() - 1,
+            weights: weights_from_gamma(&[1.0 / 7.0; NUM_GAMMA]),
+            final_rest: true,
+        };
+        let doc = ArmDoc::new(cfg, &spec)?;
+        let workspace = Workspace::new(&doc, &settings.ipm)?;
+        let sensitivity = Sensitivity::new(&doc, cfg, settings.ipm.kkt_backend)?;
+        let x_obs = observed_trajectory(&doc, &q_obs)?;
+        Ok(Self {
+            doc,
+            workspace,
+            sensitivity,
+            q_obs,
+            t0,
+            x_obs,
+            warm: WarmStart {
+                x: Vec::new(),
+                lambda: None,
+                z_lower: None,
+                z_upper: None,
+                mu_init: None,
+            },
+            warm_mu: settings.warm_start_mu,
+            last: None,
+            doc_solves: 0,
+            started,
+        })
+    }
+
+    /// Solves the DOC for `w = (gamma, 1 - sum gamma)`; on success it becomes the last
+    /// solution (and the next warm start). `gamma` must lie in the feasible set.
+    pub fn solve(&mut self, gamma: &[f64; NUM_GAMMA]) -> Result<&Solution, IocError> {
+        let w = weights_from_gamma(gamma);
+        if w.iter().any(|v| !(v.is_finite() && *v >= -1e-12)) {
+            return Err(IocError::BadSetting {
+                field: "gamma",
+                reason: format!("weights {w:?} are not on the simplex"),
+            });
+        }
+        self.doc.set_weights(w.map(|v| v.max(0.0)));
+        let mut status = SolveStatus::NumericalFailure;
+        // Warm start from the last solution, then the observed trajectory, then the
+        // DOC's own initial guess.
+        for attempt in 0..3 {
+            let warm = match attempt {
+                0 => match &self.last {
+                    Some((_, sol, _)) => {
+                        fill_warm(&mut self.warm, sol, self.warm_mu);
+                        Some(&self.warm)
+                    }
+                    None => continue,
+                },
+                1 => {
+                    self.warm.x.clear();
+                    self.warm.x.extend_from_slice(&self.x_obs);
+                    self.warm.lambda = None;
+                    self.warm.z_lower = None;
+                    self.warm.z_upper = None;
+                    self.warm.mu_init = None;
+                    Some(&self.warm)
+                }
+                _ => None,
+            };
+            self.doc_solves += 1;
+            let sol = self.workspace.solve(&self.doc, warm);
+            status = sol.status;
+            if matches!(sol.status, SolveStatus::Solved | SolveStatus::Acceptable) {
+                let f = self.objective_of(&sol.x);
+                self.last = Some((*gamma, sol, f));
+                return Ok(&self.last.as_ref().expect("just set").1);
+            }
+        }
+        Err(IocError::DocFailed { weights: w, status })
+    }
+
+    /// Makes `sol` (a solution at `gamma`) the last solution, e.g. to resume from the best
+    /// point of an earlier start; sets the DOC's weights accordingly.
+    pub fn set_last(&mut self, gamma: [f64; NUM_GAMMA], sol: Solution) {
+        self.doc
+            .set_weights(weights_from_gamma(&gamma).map(|v| v.max(0.0)));
+        let f = self.objective_of(&sol.x);
+        self.last = Some((gamma, sol, f));
+    }
+
+    /// `sum_i |q_obs_i - q_i|^2` for a DOC vector x.
+    pub fn objective_of(&self, x: &[f64]) -> f64 {
+        self.q_obs
+            .iter()
+            .enumerate()
+            .map(|(i, qo)| {
+                let p = self.doc.q_index(i);
+                (qo[0] - x[p]).powi(2) + (qo[1] - x[p + 1]).powi(2)
+            })
+            .sum()
+    }
+
+    /// Residual vector `q(gamma) - q_obs`, node-major (rows of [`RiemannianJacobian::dq`]).
+    pub fn residuals_of(&self, x: &[f64]) -> Vec<f64> {
+        self.q_obs
+            .iter()
+            .enumerate()
+            .flat_map(|(i, qo)| {
+                let p = self.doc.q_index(i);
+                [x[p] - qo[0], x[p + 1] - qo[1]]
+            })
+            .collect()
+    }
+
+    /// The Riemannian Jacobian at the last solution.
+    pub fn jacobian(&mut self) -> Result<RiemannianJacobian, IocError> {
+        match &self.last {
+            Some((_, sol, _)) => self.sensitivity.jacobian(&self.doc, sol),
+            None => Err(IocError::Sensitivity("no DOC solution yet".into())),
+        }
+    }
+
+    /// The movement of the last solution on the grid.
+    pub fn reconstruction(&self) -> Option<Reconstruction> {
+        let (_, sol, _) = self.last.as_ref()?;
+        let traj = self.doc.trajectory(&sol.x);
+        let t = (0..traj.q.len())
+            .map(|i| self.t0 + i as f64 * traj.dt)
+            .collect();
+        Some(Reconstruction {
+            t,
+            q: traj.q,
+            dq: traj.dq,
+        })
+    }
+
+    /// The last solution, its gamma and objective.
+    pub fn last(&self) -> Option<(&[f64; NUM_GAMMA], &Solution, f64)> {
+        self.last.as_ref().map(|(g, s, f)| (g, s, *f))
+    }
+
+    pub fn last_gamma(&self) -> Option<[f64; NUM_GAMMA]> {
+        self.last.as_ref().map(|l| l.0)
+    }
+
+    /// Objective of the last solution (infinite when none).
+    pub fn last_objective(&self) -> f64 {
+        self.last.as_ref().map_or(f64::INFINITY, |l| l.2)
+    }
+
+    /// IPM calls so far.
+    pub fn doc_solves(&self) -> u32 {
+        self.doc_solves
+    }
+
+    /// Seconds since the evaluator was created.
+    pub fn elapsed_s(&self) -> f64 {
+        self.started.elapsed().as_secs_f64()
+    }
+
+    pub fn doc(&self) -> &ArmDoc {
+        &self.doc
+    }
+
+    pub fn sensitivity_mut(&mut self) -> &mut Sensitivity {
+        &mut self.sensitivity
+    }
+
+    /// The observed joint angles on the grid.
+    pub fn q_obs(&self) -> &[[f64; 2]] {
+        &self.q_obs
+    }
+
+    /// The observed trajectory completed to a DOC vector (Euler velocities, torques by
+    /// inverse dynamics), used as the cold-start guess.
+    pub fn x_obs(&self) -> &[f64] {
+        &self.x_obs
+    }
+
+    /// Time of node 0.
+    pub fn t0(&self) -> f64 {
+        self.t0
+    }
+}
+
+fn fill_warm(warm: &mut WarmStart, sol: &Solution, mu: f64) {
+    fn put(dst: &mut Option<Vec<f64>>, src: &[f64]) {
+        let v = dst.get_or_insert_with(Vec::new);
+        v.clear();
+        v.extend_from_slice(src);
+    }
+    warm.x.clear();
+    warm.x.extend_from_slice(&sol.x);
+    put(&mut warm.lambda, &sol.lambda);
+    put(&mut warm.z_lower, &sol.z_lower);
+    put(&mut warm.z_upper, &sol.z_upper);
+    warm.mu_init = Some(mu);
+}

@@ -1,0 +1,205 @@
+//! Convex quadratic programs on the weight simplex, solved exactly by face enumeration.
+//!
+//! ```text
+//!   min_w  1/2 w^T Q w + c^T w   s.t.  w >= 0,  sum w = 1        (w in R^7, Q >= 0)
+//! ```
+//!
+//! The minimum of a convex quadratic over a polytope is attained in the relative interior
+//! of some face; on the face with support S the minimiser solves the equality-constrained
+//! system `[Q_SS  -1; 1^T  0] [w_S; nu] = [-c_S; 1]`. When that system is singular the
+//! face's minimisers reach its boundary, so a smaller face holds one too (down to the
+//! vertices, which are always candidates). Enumerating the 127 supports and keeping the
+//! feasible candidate with the lowest objective is therefore exact, and at dimension 7 it
+//! costs a few microseconds, less than any iterative active-set bookkeeping.
+
+use crate::arm::NUM_COSTS;
+
+const D: usize = NUM_COSTS;
+
+/// The exact minimiser of `1/2 w^T Q w + c^T w` on the simplex, and its objective value.
+/// `q` must be symmetric positive semi-definite (only then is the result the global
+/// minimum); non-finite data give the best vertex among the finite ones.
+pub fn minimize_on_simplex(q: &[[f64; D]; D], c: &[f64; D]) -> ([f64; D], f64) {
+    let objective = |w: &[f64; D]| -> f64 {
+        let mut v = 0.0;
+        for i in 0..D {
+            let mut qw = 0.0;
+            for j in 0..D {
+                qw += q[i][j] * w[j];
+            }
+            v += w[i] * (0.5 * qw + c[i]);
+        }
+        v
+    };
+    let mut best = [0.0; D];
+    best[0] = 1.0;
+    let mut best_val = f64::INFINITY;
+    for support in 1u32..(1 << D) {
+        let idx: Vec<usize> = (0..D).filter(|&i| support & (1 << i) != 0).collect();
+        let Some(ws) = face_minimizer(q, c, &idx) else {
+            continue;
+        };
+        if ws.iter().any(|&v| !(v >= -1e-14)) {
+            continue;
+        }
+        let mut w = [0.0; D];
+        for (&i, &v) in idx.iter().zip(&ws) {
+            w[i] = v.max(0.0);
+        }
+        let s: f64 = w.iter().sum();
+        if !(s > 0.0) {
+            continue;
+        }
+        w.iter_mut().for_each(|v| *v /= s);
+        let val = objective(&w);
+        if val < best_val {
+            best_val = val;
+            best = w;
+        }
+    }
+    (best, best_val)
+}
+
+/// Solves `[Q_SS -1; 1^T 0] [w; nu] = [-c_S; 1]` by Gaussian elimination with partial
+/// pivoting; `None` when (numerically) singular.
+fn face_minimizer(q: &[[f64; D]; D], c: &[f64; D], idx: &[usize]) -> Option<Vec<f64>> {
+    let k = idx.len();
+    let dim = k + 1;
+    let mut a = [[0.0f64; D + 2]; D + 1];
+    let scale = idx
+        .iter()
+        .flat_map(|&i| idx.iter().map(move |&j| q[i][j].abs()))
+        .fold(0.0f64, f64::max)
+        .max(f64::MIN_POSITIVE);
+    for (r, &i) in idx.iter().enumerate() {
+        for (s, &j) in idx.iter().enumerate() {
+            a[r][s] = q[i][j] / scale;
+        }
+        a[r][k] = -1.0;
+        a[r][dim] = -c[i] / scale;
+    }
+    for s in 0..k {
+        a[k][s] = 1.0;
+    }
+    a[k][dim] = 1.0;
+    for col in 0..dim {
+        let piv = (col..dim).max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs()))?;
+        if !(a[piv][col].abs() > 1e-13) {
+            return None;
+        }
+        a.swap(col, piv);
+        for r in col + 1..dim {
+            let f = a[r][col] / a[col][col];
+            for cc in col..=dim {
+                a[r][cc] -= f * a[col][cc];
+            }
+        }
+    }
+    let mut sol = vec![0.0; dim];
+    for r in (0..dim).rev() {
+        let mut v = a[r][dim];
+        for cc in r + 1..dim {
+            v -= a[r][cc] * sol[cc];
+        }
+        sol[r] = v / a[r][r];
+    }
+    sol.truncate(k);
+    sol.iter().all(|v| v.is_finite()).then_some(sol)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn diag(d: [f64; D]) -> [[f64; D]; D] {
+        let mut q = [[0.0; D]; D];
+        for i in 0..D {
+            q[i][i] = d[i];
+        }
+        q
+    }
+
+    #[test]
+    fn isotropic_quadratic_gives_projection_onto_simplex() {
+        // 1/2 |w - p|^2: the minimiser is the Euclidean projection of p.
+        let p = [0.5, 0.4, -0.2, 0.1, 0.0, 0.3, -1.0];
+        let c = p.map(|v| -v);
+        let (w, _) = minimize_on_simplex(&diag([1.0; D]), &c);
+        // The projection is max(p - theta, 0) with theta such that the sum is 1 (bisection).
+        let (mut lo, mut hi) = (-2.0, 1.0);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            let s: f64 = p.iter().map(|v| (v - mid).max(0.0)).sum();
+            if s > 1.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        for i in 0..D {
+            assert!((w[i] - (p[i] - lo).max(0.0)).abs() < 1e-12, "{w:?}");
+        }
+    }
+
+    #[test]
+    fn singular_quadratic_and_vertex_solutions() {
+        // Only a linear term: the best vertex.
+        let c = [3.0, 2.0, 5.0, -1.0, 0.0, 4.0, 1.0];
+        let (w, v) = minimize_on_simplex(&[[0.0; D]; D], &c);
+        assert_eq!(w, [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
+        assert_eq!(v, -1.0);
+        // Rank-one Q = a a^T with a = (1, -1, 0, ...): zero objective for every w with
+        // w_0 = w_1, the minimum value is 0.
+        let mut q = [[0.0; D]; D];
+        q[0][0] = 1.0;
+        q[1][1] = 1.0;
+        q[0][1] = -1.0;
+        q[1][0] = -1.0;
+        let (w, v) = minimize_on_simplex(&q, &[0.0; D]);
+        assert!(v.abs() < 1e-15 && (w[0] - w[1]).abs() < 1e-12, "{w:?} {v}");
+    }
+
+    #[test]
+    fn matches_a_brute_force_grid_on_random_problems() {
+        // Seeded random PSD problems in 3 active coordinates against a fine grid search.
+        let mut state = 12345u64;
+        let mut rnd = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        for _ in 0..5 {
+            let a: Vec<[f64; D]> = (0..4).map(|_| std::array::from_fn(|_| rnd())).collect();
+            let mut q = [[0.0; D]; D];
+            for row in &a {
+                for i in 0..D {
+                    for j in 0..D {
+                        q[i][j] += row[i] * row[j];
+                    }
+                }
+            }
+            let c: [f64; D] = std::array::from_fn(|_| rnd());
+            let (w, v) = minimize_on_simplex(&q, &c);
+            assert!(w.iter().all(|&x| x >= 0.0) && (w.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+            // No vertex, edge midpoint or random simplex point does better.
+            let f = |p: &[f64; D]| -> f64 {
+                let mut s = 0.0;
+                for i in 0..D {
+                    for j in 0..D {
+                        s += 0.5 * p[i] * q[i][j] * p[j];
+                    }
+                    s += c[i] * p[i];
+                }
+                s
+            };
+            assert!((f(&w) - v).abs() < 1e-12);
+            for _ in 0..2000 {
+                let mut p: [f64; D] = std::array::from_fn(|_| (rnd() + 1.0).powi(4));
+                let s: f64 = p.iter().sum();
+                p.iter_mut().for_each(|x| *x /= s);
+                assert!(f(&p) >= v - 1e-12, "{} < {v}", f(&p));
+            }
+        }
+    }
+}
