@@ -93,7 +93,7 @@ pub fn observed_trajectory(doc: &ArmDoc, q_obs: &[[f64; 2]]) -> Result<Vec<f64>,
     for i in 0..nodes {
         let [[a, b], [cc, d]] = blocks[i];
         let det = a * d - b * cc;
-        if rows[i].contains(&usize::MAX) || !(det.abs() > 0.0) || !det.is_finite() {
+        if rows[i].contains(&usize::MAX) || det == 0.0 || !det.is_finite() {
             return Err(IocError::Sensitivity(format!(
                 "cannot solve the dynamics of interval {i} for its torque"
             )));

@@ -34,7 +34,7 @@ pub fn validate(obs: &Observation) -> Result<(), IocError> {
             let joint = ["shoulder", "elbow"][j];
             return bad(format!("sample {i}: {joint} angle {} is not finite", q[j]));
         }
-        if i > 0 && !(obs.t[i] > obs.t[i - 1]) {
+        if i > 0 && obs.t[i] <= obs.t[i - 1] {
             return bad(format!(
                 "sample {i}: time {} does not increase (previous {})",
                 obs.t[i],

@@ -136,7 +136,7 @@ fn from_start(
         reason: String::new(),
         iterations: 0,
     };
-    let (mut sol, mut f) = match ev.solve(start).map(|s| s.clone()) {
+    let (mut sol, mut f) = match ev.solve(start).cloned() {
         Ok(s) => (s, ev.last_objective()),
         Err(e) => {
             out.reason = format!("DOC failed at the start: {e}");
@@ -275,8 +275,8 @@ impl NormalEquations {
         // In w = (gamma', 1 - sum gamma'): 1/2 w^T Q w + c^T w with Q = 2 E^T H E,
         // c = 2 E^T (A^T r - H gamma), H = A^T A + damping D, E = [I_6 0].
         let mut h = self.ata;
-        for i in 0..NUM_GAMMA {
-            h[i][i] += damping * self.scale[i];
+        for (i, row) in h.iter_mut().enumerate() {
+            row[i] += damping * self.scale[i];
         }
         let mut q = [[0.0; NUM_COSTS]; NUM_COSTS];
         let mut c = [0.0; NUM_COSTS];

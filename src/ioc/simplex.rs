@@ -39,7 +39,7 @@ pub fn minimize_on_simplex(q: &[[f64; D]; D], c: &[f64; D]) -> ([f64; D], f64) {
         let Some(ws) = face_minimizer(q, c, &idx) else {
             continue;
         };
-        if ws.iter().any(|&v| !(v >= -1e-14)) {
+        if ws.iter().any(|&v| v.is_nan() || v < -1e-14) {
             continue;
         }
         let mut w = [0.0; D];
@@ -47,7 +47,7 @@ pub fn minimize_on_simplex(q: &[[f64; D]; D], c: &[f64; D]) -> ([f64; D], f64) {
             w[i] = v.max(0.0);
         }
         let s: f64 = w.iter().sum();
-        if !(s > 0.0) {
+        if s.is_nan() || s <= 0.0 {
             continue;
         }
         w.iter_mut().for_each(|v| *v /= s);
@@ -78,20 +78,19 @@ fn face_minimizer(q: &[[f64; D]; D], c: &[f64; D], idx: &[usize]) -> Option<Vec<
         a[r][k] = -1.0;
         a[r][dim] = -c[i] / scale;
     }
-    for s in 0..k {
-        a[k][s] = 1.0;
-    }
+    a[k][..k].fill(1.0);
     a[k][dim] = 1.0;
     for col in 0..dim {
         let piv = (col..dim).max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs()))?;
-        if !(a[piv][col].abs() > 1e-13) {
+        if a[piv][col].is_nan() || a[piv][col].abs() <= 1e-13 {
             return None;
         }
         a.swap(col, piv);
         for r in col + 1..dim {
             let f = a[r][col] / a[col][col];
-            for cc in col..=dim {
-                a[r][cc] -= f * a[col][cc];
+            let pivot_row = a[col];
+            for (dst, src) in a[r][col..=dim].iter_mut().zip(&pivot_row[col..=dim]) {
+                *dst -= f * src;
             }
         }
     }

@@ -56,7 +56,7 @@ pub fn weight_covariance(dq: &[[f64; NUM_GAMMA]], ssr: f64) -> WeightUncertainty
     let mut cov = [[0.0; NUM_GAMMA]; NUM_GAMMA];
     let mut rank = 0;
     for (l, &sl) in s.iter().enumerate() {
-        if !(sl > cutoff) {
+        if sl.is_nan() || sl <= cutoff {
             continue;
         }
         rank += 1;
@@ -82,6 +82,11 @@ pub fn weight_covariance(dq: &[[f64; NUM_GAMMA]], ssr: f64) -> WeightUncertainty
         gamma_covariance: cov,
         weight_std,
     }
+}
+
+/// Singular values of `dq/dgamma` (rows as in [`weight_covariance`]), largest first.
+pub fn singular_values(dq: &[[f64; NUM_GAMMA]]) -> Vec<f64> {
+    weight_covariance(dq, 0.0).singular_values
 }
 
 #[cfg(test)]

@@ -1,0 +1,189 @@
+//! The Riemannian Jacobian dx/dgamma: sparse KKT solve (fast path) vs the paper's dense
+//! null-space formula vs central finite differences of re-solved DOCs, on several movements.
+
+use rioc::arm::{ArmConfig, ArmDoc, DocSpec};
+use rioc::ioc::{null_space_jacobian, weights_from_gamma, Sensitivity, NUM_GAMMA};
+use rioc::ipm::{IpmSettings, Solution, SolveStatus, WarmStart, Workspace};
+use rioc::nlp::Nlp;
+use std::path::Path;
+
+fn config() -> ArmConfig {
+    ArmConfig::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("config/arm.yaml"))
+        .expect("config/arm.yaml loads")
+}
+
+fn tight() -> IpmSettings {
+    IpmSettings {
+        tol: 1e-12,
+        acceptable_tol: 1e-10,
+        ..IpmSettings::default()
+    }
+}
+
+fn solved(sol: &Solution) -> bool {
+    matches!(sol.status, SolveStatus::Solved)
+}
+
+fn warm(sol: &Solution, mu: f64) -> WarmStart {
+    WarmStart {
+        x: sol.x.clone(),
+        lambda: Some(sol.lambda.clone()),
+        z_lower: Some(sol.z_lower.clone()),
+        z_upper: Some(sol.z_upper.clone()),
+        mu_init: Some(mu),
+    }
+}
+
+/// Relative Frobenius distance of two n x 6 column-major matrices.
+fn rel(a: &[f64], b: &[f64]) -> f64 {
+    let d: f64 = a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum();
+    let s: f64 = b.iter().map(|y| y * y).sum();
+    (d / s).sqrt()
+}
+
+/// Largest relative error over the columns (each column is one dx/dgamma_k).
+fn worst_column(a: &[f64], b: &[f64], n: usize) -> f64 {
+    (0..NUM_GAMMA)
+        .map(|k| rel(&a[k * n..(k + 1) * n], &b[k * n..(k + 1) * n]))
+        .fold(0.0, f64::max)
+}
+
+struct Case {
+    q_init: [f64; 2],
+    bar_x: f64,
+    duration: f64,
+    nodes: usize,
+    gamma: [f64; NUM_GAMMA],
+}
+
+fn check(cfg: &ArmConfig, case: &Case) {
+    let spec = DocSpec {
+        q_init: case.q_init,
+        bar_x: case.bar_x,
+        duration: case.duration,
+        nodes: case.nodes,
+        weights: weights_from_gamma(&case.gamma),
+        final_rest: true,
+    };
+    let mut doc = ArmDoc::new(cfg, &spec).expect("valid DOC");
+    let n = doc.num_variables();
+    let settings = tight();
+    let mut ws = Workspace::new(&doc, &settings).expect("workspace");
+    let sol = ws.solve(&doc, None);
+    assert!(solved(&sol), "DOC not solved: {:?}", sol.status);
+
+    let mut sens = Sensitivity::new(&doc, cfg, settings.kkt_backend).expect("sensitivity");
+    let fast = sens.jacobian(&doc, &sol).expect("fast Jacobian");
+    assert!(fast.second_order, "inertia {:?}", fast.inertia);
+    assert!(
+        fast.residual < 1e-12,
+        "refinement residual {}",
+        fast.residual
+    );
+    let dense = null_space_jacobian(&doc, cfg, &sol).expect("null-space Jacobian");
+    let m = doc.num_constraints();
+    assert_eq!(dense.constraint_rank, m, "LICQ");
+    assert_eq!(dense.reduced_rank, n - m);
+
+    // Central differences of re-solved DOCs, warm-started from the solution.
+    let h = 1e-5;
+    let mut fd = vec![0.0; n * NUM_GAMMA];
+    for k in 0..NUM_GAMMA {
+        let mut x = [vec![], vec![]];
+        for (s, sign) in [1.0, -1.0].iter().enumerate() {
+            let mut g = case.gamma;
+            g[k] += sign * h;
+            doc.set_weights(weights_from_gamma(&g));
+            let p = ws.solve(&doc, Some(&warm(&sol, 1e-9)));
+            assert!(
+                solved(&p),
+                "perturbed DOC ({k}, {sign}) not solved: {:?}",
+                p.status
+            );
+            x[s] = p.x;
+        }
+        for j in 0..n {
+            fd[k * n + j] = (x[0][j] - x[1][j]) / (2.0 * h);
+        }
+    }
+    doc.set_weights(weights_from_gamma(&case.gamma));
+
+    let fast_dense = worst_column(&fast.dx, &dense.dx, n);
+    let fast_fd = worst_column(&fast.dx, &fd, n);
+    let dense_fd = worst_column(&dense.dx, &fd, n);
+    let sv = &dense.constraint_singular_values;
+    let jac_sv = rioc::ioc::uncertainty::singular_values(&fast.dq);
+    println!(
+        "q_init {:?} bar {} N {}: |fast-dense| {fast_dense:.2e}, |fast-fd| {fast_fd:.2e}, \
+         |dense-fd| {dense_fd:.2e}; sigma(J^T) in [{:.2e}, {:.2e}], cond(N^T M N) {:.2e}, \
+         sigma(dq/dgamma) {:.3e} .. {:.3e}",
+        case.q_init,
+        case.bar_x,
+        case.nodes,
+        sv[sv.len() - 1],
+        sv[0],
+        dense.reduced_condition,
+        jac_sv[0],
+        jac_sv[NUM_GAMMA - 1],
+    );
+    assert!(fast_dense < 1e-8, "fast vs null-space: {fast_dense:e}");
+    assert!(fast_fd < 1e-5, "fast vs finite differences: {fast_fd:e}");
+    assert!(
+        dense_fd < 1e-5,
+        "null-space vs finite differences: {dense_fd:e}"
+    );
+    // The q rows are the corresponding rows of dx; q_0 is fixed by its constraint.
+    for k in 0..NUM_GAMMA {
+        assert_eq!(fast.dq[2][k], fast.dx[k * n + doc.q_index(1)]);
+    }
+    assert!(fast.dq[0]
+        .iter()
+        .chain(&fast.dq[1])
+        .all(|v| v.abs() < 1e-12));
+}
+
+#[test]
+fn jacobian_matches_null_space_formula_and_finite_differences() {
+    let cfg = config();
+    let cases = [
+        Case {
+            q_init: [-1.4, 0.2],
+            bar_x: 0.55,
+            duration: 1.0,
+            nodes: 20,
+            gamma: [0.1, 0.15, 0.2, 0.1, 0.15, 0.1],
+        },
+        Case {
+            q_init: [-1.0, 0.9],
+            bar_x: 0.45,
+            duration: 0.8,
+            nodes: 25,
+            gamma: [0.05, 0.3, 0.25, 0.05, 0.1, 0.15],
+        },
+        Case {
+            q_init: [-0.5, 1.6],
+            bar_x: 0.6,
+            duration: 1.2,
+            nodes: 30,
+            gamma: [0.2, 0.05, 0.3, 0.15, 0.05, 0.05],
+        },
+    ];
+    for case in &cases {
+        check(&cfg, case);
+    }
+}
+
+#[test]
+fn jacobian_at_the_default_movement_with_fifty_nodes() {
+    let cfg = config();
+    check(
+        &cfg,
+        &Case {
+            q_init: [-1.4, 0.2],
+            bar_x: 0.55,
+            duration: 1.0,
+            nodes: 50,
+            gamma: [1.0 / 7.0; NUM_GAMMA],
+        },
+    );
+}
