@@ -38,7 +38,7 @@ fn observe(cfg: &ArmConfig, mv: &Movement) -> Observation {
     };
     let doc = ArmDoc::new(cfg, &spec).expect("valid DOC");
     let settings = IpmSettings {
-        tol: 1e-11,
+        tol: 1e-10,
         ..IpmSettings::default()
     };
     let mut ws = Workspace::new(&doc, &settings).expect("workspace");

@@ -14,8 +14,7 @@ fn config() -> ArmConfig {
 
 fn tight() -> IpmSettings {
     IpmSettings {
-        tol: 1e-12,
-        acceptable_tol: 1e-10,
+        tol: 1e-10,
         ..IpmSettings::default()
     }
 }

@@ -70,7 +70,9 @@ pub struct IocSettings {
     /// `|d gamma|_inf <= step_tol`.
     pub step_tol: f64,
     /// Converged when the Gauss-Newton model predicts a decrease below
-    /// `reduction_tol * F` (nothing left to gain at this point).
+    /// `reduction_tol * F`. One standard deviation of gamma changes F by about
+    /// `sigma^2 = F / (2N - 6)`, so 1e-6 stops far inside the statistical uncertainty; for
+    /// a noise-free movement F itself goes to zero and the test stays scale-free.
     pub reduction_tol: f64,
     /// Run several starts (simplex centre, inverse-KKT estimate, `extra_starts` random
     /// points) and keep the best; otherwise only the inverse-KKT estimate.
@@ -83,7 +85,8 @@ pub struct IocSettings {
     pub initial_damping: f64,
     /// Barrier parameter of warm-started DOC solves (the previous solution is close).
     pub warm_start_mu: f64,
-    /// The DOC solver.
+    /// The DOC solver (default: `IpmSettings` with `tol` 1e-10, so that the DOC optimum,
+    /// hence F and its Jacobian, are accurate well below the angles' noise).
     pub ipm: IpmSettings,
 }
 
@@ -95,13 +98,16 @@ impl Default for IocSettings {
             max_doc_solves: 400,
             max_wall_time_s: 30.0,
             step_tol: 1e-7,
-            reduction_tol: 1e-10,
+            reduction_tol: 1e-6,
             multistart: true,
             extra_starts: 0,
             seed: 0,
             initial_damping: 1e-4,
             warm_start_mu: 1e-6,
-            ipm: IpmSettings::default(),
+            ipm: IpmSettings {
+                tol: 1e-10,
+                ..IpmSettings::default()
+            },
         }
     }
 }

@@ -106,7 +106,8 @@ impl KktSystem {
         self.solver.solve_in_place(&mut self.sol, nrhs)?;
         self.resid.resize(dim * nrhs, 0.0);
         let mut worst = f64::INFINITY;
-        for _ in 0..=MAX_REFINEMENT {
+        for step in 0..=MAX_REFINEMENT {
+            let previous = worst;
             worst = 0.0;
             for c in 0..nrhs {
                 let cols = c * dim..(c + 1) * dim;
@@ -127,7 +128,9 @@ impl KktSystem {
             if !worst.is_finite() {
                 return Err(IocError::Sensitivity("non-finite KKT solution".into()));
             }
-            if worst <= REFINEMENT_TOL {
+            // Done when accurate, or when a correction no longer halves the residual
+            // (round-off level reached).
+            if worst <= REFINEMENT_TOL || (step > 0 && worst > 0.5 * previous) {
                 break;
             }
             self.solver.solve_in_place(&mut self.resid, nrhs)?;
