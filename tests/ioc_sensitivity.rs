@@ -71,6 +71,16 @@ fn check(cfg: &ArmConfig, case: &Case) {
     let sol = ws.solve(&doc, None);
     assert!(solved(&sol), "DOC not solved: {:?}", sol.status);
 
+    let lim = &cfg.limits;
+    let active = (0..case.nodes)
+        .filter(|&i| {
+            let t = doc.tau_index(i);
+            (0..2).any(|j| {
+                let tau = sol.x[t + j];
+                tau - lim.tau_min[j] < 1e-6 || lim.tau_max[j] - tau < 1e-6
+            })
+        })
+        .count();
     let mut sens = Sensitivity::new(&doc, cfg, settings.kkt_backend).expect("sensitivity");
     let fast = sens.jacobian(&doc, &sol).expect("fast Jacobian");
     assert!(fast.second_order, "inertia {:?}", fast.inertia);
@@ -113,7 +123,7 @@ fn check(cfg: &ArmConfig, case: &Case) {
     let sv = &dense.constraint_singular_values;
     let jac_sv = rioc::ioc::uncertainty::singular_values(&fast.dq);
     println!(
-        "q_init {:?} bar {} N {}: |fast-dense| {fast_dense:.2e}, |fast-fd| {fast_fd:.2e}, \
+        "q_init {:?} bar {} N {} ({active} torque-bound nodes): |fast-dense| {fast_dense:.2e}, |fast-fd| {fast_fd:.2e}, \
          |dense-fd| {dense_fd:.2e}; sigma(J^T) in [{:.2e}, {:.2e}], cond(N^T M N) {:.2e}, \
          sigma(dq/dgamma) {:.3e} .. {:.3e}",
         case.q_init,
@@ -125,12 +135,25 @@ fn check(cfg: &ArmConfig, case: &Case) {
         jac_sv[0],
         jac_sv[NUM_GAMMA - 1],
     );
-    assert!(fast_dense < 1e-8, "fast vs null-space: {fast_dense:e}");
+    // The dense formula is exact up to round-off amplified by cond(N^T M N), which is
+    // ~1e11 when a bound is active (Sigma ~ z^2 / mu); the sparse path is not affected.
+    let dense_tol = 1e-8f64.max(10.0 * f64::EPSILON * dense.reduced_condition);
+    assert!(
+        fast_dense < dense_tol,
+        "fast vs null-space: {fast_dense:e} (tol {dense_tol:e})"
+    );
     assert!(fast_fd < 1e-5, "fast vs finite differences: {fast_fd:e}");
     assert!(
-        dense_fd < 1e-5,
+        dense_fd < 1e-5f64.max(dense_tol),
         "null-space vs finite differences: {dense_fd:e}"
     );
+    if active == 0 {
+        assert!(
+            dense.reduced_condition < 1e6,
+            "cond {:e}",
+            dense.reduced_condition
+        );
+    }
     // The q rows are the corresponding rows of dx; q_0 is fixed by its constraint.
     for k in 0..NUM_GAMMA {
         assert_eq!(fast.dq[2][k], fast.dx[k * n + doc.q_index(1)]);
@@ -183,6 +206,25 @@ fn jacobian_at_the_default_movement_with_fifty_nodes() {
             duration: 1.0,
             nodes: 50,
             gamma: [1.0 / 7.0; NUM_GAMMA],
+        },
+    );
+}
+
+#[test]
+fn jacobian_with_active_torque_bounds() {
+    // Shoulder torque limited to +-4.5 N m (the free optimum needs about 5.7): the bound is
+    // active on part of the movement and enters through the barrier diagonal.
+    let mut cfg = config();
+    cfg.limits.tau_min[0] = -4.5;
+    cfg.limits.tau_max[0] = 4.5;
+    check(
+        &cfg,
+        &Case {
+            q_init: [-1.2, 0.6],
+            bar_x: 0.5,
+            duration: 1.0,
+            nodes: 30,
+            gamma: [0.0863, 0.0769, 0.1054, 0.2502, 0.0432, 0.0506],
         },
     );
 }

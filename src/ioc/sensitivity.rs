@@ -290,6 +290,11 @@ pub struct NullSpaceJacobian {
 }
 
 /// Dense evaluation of `-N (N^T M_mu N)^-1 N^T J_w B` (O(n^3); for checks, not the loop).
+///
+/// Its accuracy is about `eps * cond(N^T M_mu N)`: with a bound active, `Sigma ~ z^2/mu`
+/// (about 1e11 at the IPM's final mu) enters `N^T M_mu N` through dense sums and the
+/// information of the soft directions is lost to round-off (about 5 digits in the tests).
+/// The sparse KKT path keeps `Sigma` on the diagonal and does not lose it.
 pub fn null_space_jacobian(
     doc: &ArmDoc,
     cfg: &ArmConfig,
