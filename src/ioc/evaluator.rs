@@ -152,6 +152,13 @@ impl DocEvaluator {
         Err(IocError::DocFailed { weights: w, status })
     }
 
+    /// Drops the last solution: the next solve starts cold (from the observed trajectory,
+    /// then the DOC's default guess). Used at the start of each multistart run so that a
+    /// start does not inherit the local DOC optimum (branch) found by the previous one.
+    pub fn forget_last(&mut self) {
+        self.last = None;
+    }
+
     /// Makes `sol` (a solution at `gamma`) the last solution, e.g. to resume from the best
     /// point of an earlier start; sets the DOC's weights accordingly.
     pub fn set_last(&mut self, gamma: [f64; NUM_GAMMA], sol: Solution) {

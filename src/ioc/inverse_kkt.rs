@@ -127,7 +127,7 @@ pub fn estimate(ev: &mut DocEvaluator) -> Result<InverseKktEstimate, IocError> {
     sys.hess.iter_mut().for_each(|v| *v = 0.0);
     sys.jac.copy_from_slice(&jac);
     sys.diag.iter_mut().for_each(|v| *v = 1.0);
-    sys.factor()?;
+    sys.factor(0.0, super::sensitivity::DELTA_C)?;
     let dim = sys.kkt.dim();
     let mut projected = g;
     sys.solve_refined(&mut projected, NUM_COSTS)?;

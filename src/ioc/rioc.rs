@@ -65,19 +65,29 @@ pub fn run(ev: &mut DocEvaluator, settings: &IocSettings) -> OuterResult {
     }
     let mut best: Option<(StartOutcome, String)> = None;
     let mut iterations = 0;
-    for (start, label) in &starts {
+    let mut k = 0;
+    while k < starts.len() {
+        let (start, label) = starts[k].clone();
+        k += 1;
         if out_of_budget(ev, settings).is_some() {
             notes.push(format!("{label} skipped: budget exhausted"));
             continue;
         }
-        let out = from_start(ev, settings, start);
+        let out = from_start(ev, settings, &start);
         iterations += out.iterations;
+        if out.solution.is_none() {
+            notes.push(format!("{label}: {}", out.reason));
+            // Without multistart the centre is still the fallback of a failed start.
+            if k == starts.len() && best.is_none() && start != centre {
+                starts.push((centre, "simplex centre (fallback)".into()));
+            }
+        }
         let better = match &best {
             None => true,
             Some((b, _)) => out.objective < b.objective,
         };
         if better {
-            best = Some((out, label.clone()));
+            best = Some((out, label));
         }
     }
     let Some((out, label)) = best else {
@@ -136,6 +146,7 @@ fn from_start(
         reason: String::new(),
         iterations: 0,
     };
+    ev.forget_last();
     let (mut sol, mut f) = match ev.solve(start).cloned() {
         Ok(s) => (s, ev.last_objective()),
         Err(e) => {

@@ -30,7 +30,7 @@ use crate::kkt::{make_solver, Inertia, KktBackend, KktMatrix, KktSolver};
 use crate::nlp::Nlp;
 
 /// Regularisation of the constraint block while factoring (removed again by refinement).
-const DELTA_C: f64 = 1e-10;
+pub(crate) const DELTA_C: f64 = 1e-10;
 /// Iterative refinement: at most this many correction steps.
 const MAX_REFINEMENT: usize = 10;
 /// Iterative refinement stops below this relative residual.
@@ -46,8 +46,11 @@ pub struct RiemannianJacobian {
     /// Inertia of the factored KKT matrix; `(n, m, 0)` when the second-order sufficient
     /// conditions hold (the solution is a strict local minimum and the Jacobian exists).
     pub inertia: Inertia,
-    /// Whether the inertia is `(n, m, 0)`.
+    /// Whether the inertia is `(n, m, 0)` (without regularisation).
     pub second_order: bool,
+    /// `delta_w` that was needed on the Hessian block to factor K (0 normally; removed
+    /// again by the refinement, see [`RiemannianJacobian::residual`]).
+    pub regularization: f64,
     /// Largest relative residual `|b - K y|_inf / |b|_inf` over the six columns after
     /// iterative refinement.
     pub residual: f64,
@@ -60,7 +63,11 @@ pub(crate) struct KktSystem {
     pub hess: Vec<f64>,
     pub jac: Vec<f64>,
     pub diag: Vec<f64>,
+    /// `delta_w` added to the Hessian block of the last factorisation (removed again in
+    /// the refinement residual).
+    delta_w: f64,
     sol: Vec<f64>,
+    best: Vec<f64>,
     resid: Vec<f64>,
 }
 
@@ -77,42 +84,57 @@ impl KktSystem {
             hess: vec![0.0; hp.nnz()],
             jac: vec![0.0; jp.nnz()],
             diag: vec![0.0; kkt.n],
+            delta_w: 0.0,
             sol: Vec::new(),
+            best: Vec::new(),
             resid: Vec::new(),
             kkt,
         })
     }
 
-    /// Fills K from `hess`, `jac`, `diag` and factors it; a zero pivot is an error.
-    pub fn factor(&mut self) -> Result<Inertia, IocError> {
-        self.kkt.fill(&self.hess, &self.jac, &self.diag, DELTA_C);
+    /// Fills K from `hess`, `jac`, `diag` (plus `delta_w` on the Hessian diagonal and
+    /// `-delta_c` on the constraint one) and factors it; a zero pivot is an error.
+    pub fn factor(&mut self, delta_w: f64, delta_c: f64) -> Result<Inertia, IocError> {
+        self.kkt.fill(&self.hess, &self.jac, &self.diag, delta_c);
+        for i in 0..self.kkt.n {
+            let slot = self.kkt.diag_slot(i);
+            self.kkt.values[slot] += delta_w;
+        }
+        self.delta_w = delta_w;
         let inertia = self.solver.factor(&self.kkt)?;
         if inertia.zero > 0 {
             return Err(IocError::Sensitivity(format!(
-                "singular KKT matrix at the DOC solution (inertia {inertia:?}): LICQ or the \
-                 second-order conditions fail"
+                "singular KKT matrix at the DOC solution (inertia {inertia:?}, delta_w \
+                 {delta_w:e}, delta_c {delta_c:e}): LICQ or the second-order conditions fail"
             )));
         }
         Ok(inertia)
     }
 
-    /// Solves the unregularised `K y = b` for `nrhs` column-major right-hand sides in
-    /// place, refining the regularised factorisation's solution; returns the largest
-    /// relative residual.
+    /// Solves the unregularised `K y = b` (without `delta_c` and `delta_w`) for `nrhs`
+    /// column-major right-hand sides in place by refining the factorisation's solution;
+    /// returns the largest relative residual `|b - K y|_inf / |b|_inf` over the columns.
+    /// Refinement stops when accurate or when a step no longer halves the residual, and
+    /// the iterate with the smallest residual is returned (when K is singular the
+    /// regularised solution is the meaningful one).
     pub fn solve_refined(&mut self, rhs: &mut [f64], nrhs: usize) -> Result<f64, IocError> {
-        let dim = self.kkt.dim();
+        let (n, dim) = (self.kkt.n, self.kkt.dim());
         self.sol.clear();
         self.sol.extend_from_slice(rhs);
         self.solver.solve_in_place(&mut self.sol, nrhs)?;
         self.resid.resize(dim * nrhs, 0.0);
-        let mut worst = f64::INFINITY;
-        for step in 0..=MAX_REFINEMENT {
-            let previous = worst;
-            worst = 0.0;
+        let mut best = f64::INFINITY;
+        let mut previous = f64::INFINITY;
+        for _ in 0..=MAX_REFINEMENT {
+            let mut worst = 0.0f64;
             for c in 0..nrhs {
                 let cols = c * dim..(c + 1) * dim;
                 let r = &mut self.resid[cols.clone()];
-                self.kkt.multiply(&self.sol[cols.clone()], r, false);
+                let y = &self.sol[cols.clone()];
+                self.kkt.multiply(y, r, false);
+                for (ri, yi) in r[..n].iter_mut().zip(&y[..n]) {
+                    *ri -= self.delta_w * yi;
+                }
                 let b = &rhs[cols];
                 let bnorm = b
                     .iter()
@@ -126,20 +148,27 @@ impl KktSystem {
                 worst = worst.max(rnorm / bnorm);
             }
             if !worst.is_finite() {
-                return Err(IocError::Sensitivity("non-finite KKT solution".into()));
-            }
-            // Done when accurate, or when a correction no longer halves the residual
-            // (round-off level reached).
-            if worst <= REFINEMENT_TOL || (step > 0 && worst > 0.5 * previous) {
                 break;
             }
+            if worst < best {
+                best = worst;
+                self.best.clear();
+                self.best.extend_from_slice(&self.sol);
+            }
+            if worst <= REFINEMENT_TOL || worst > 0.5 * previous {
+                break;
+            }
+            previous = worst;
             self.solver.solve_in_place(&mut self.resid, nrhs)?;
             for (s, d) in self.sol.iter_mut().zip(&self.resid) {
                 *s += d;
             }
         }
-        rhs.copy_from_slice(&self.sol);
-        Ok(worst)
+        if !best.is_finite() {
+            return Err(IocError::Sensitivity("non-finite KKT solution".into()));
+        }
+        rhs.copy_from_slice(&self.best);
+        Ok(best)
     }
 }
 
@@ -205,7 +234,7 @@ impl Sensitivity {
             &sol.z_upper,
             &mut self.sys.diag,
         );
-        let inertia = self.sys.factor()?;
+        let (inertia, regularization) = self.factor_regularized()?;
         self.rhs.clear();
         self.rhs.resize(dim * NUM_GAMMA, 0.0);
         cost_gradient_columns(doc, x, &self.scales, &mut self.rhs, dim, -1.0);
@@ -218,14 +247,34 @@ impl Sensitivity {
             dx[k * n..(k + 1) * n].copy_from_slice(&self.rhs[k * dim..k * dim + n]);
         }
         let dq = rows_of(&dx, n, &self.q_pos);
-        let second_order = inertia.positive == n && inertia.negative == self.sys.kkt.m;
+        let second_order =
+            regularization == 0.0 && inertia.positive == n && inertia.negative == self.sys.kkt.m;
         Ok(RiemannianJacobian {
             dx,
             dq,
             inertia,
             second_order,
+            regularization,
             residual,
         })
+    }
+
+    /// Factors with only the tiny `delta_c`; on a zero pivot (a nearly singular reduced
+    /// Hessian, e.g. at weights on a face of the simplex where some variable carries
+    /// almost no cost, or cancellation in the elimination order) retries with growing
+    /// `delta_w` and `delta_c`, as the IPM's inertia correction does. The refinement
+    /// removes both again, so the result is the unregularised solution whenever K is
+    /// nonsingular. Returns the inertia and the `delta_w` used.
+    fn factor_regularized(&mut self) -> Result<(Inertia, f64), IocError> {
+        let scale = self.sys.hess.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+        let mut last = None;
+        for (dw, dc) in [(0.0, DELTA_C), (1e-10, 1e-8), (1e-8, 1e-6), (1e-6, 1e-4)] {
+            match self.sys.factor(dw * scale, dc) {
+                Ok(inertia) => return Ok((inertia, dw * scale)),
+                Err(e) => last = Some(e),
+            }
+        }
+        Err(last.expect("at least one attempt"))
     }
 }
 
