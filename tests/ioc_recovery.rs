@@ -3,7 +3,13 @@
 //! Noise-free: |w - w_true|_1 < 1e-3 and RMSE < 0.01 deg whenever the Riemannian Jacobian
 //! is well conditioned (sigma_min / sigma_max > 1e-4, printed for every case; the weights
 //! of a badly conditioned movement are not identifiable from its angles and only the RMSE
-//! is checked there). Noisy (0.5 deg, seeded): the RMSE is within 20 % of the noise level.
+//! is checked there). Noisy (0.5 deg, seeded): the RMSE is within 20 % of the noise level,
+//! and the fit is at least as good as the true weights' movement (the optimiser's job; the
+//! RMSE criterion also depends on the data: q_init is the noisy first sample, which biases
+//! every reconstruction, and in a survey of 30 random movements at N = 50 four ended at
+//! 1.20-1.22 times the noise level while the true weights gave 1.3-1.7 times).
+
+use rioc::ioc::{gamma_from_weights, DocEvaluator};
 
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, Normal};
@@ -146,6 +152,16 @@ fn noisy_movements_fit_to_the_noise_level() {
             "case {i}: rmse {rmse} deg vs noise {noise_deg} deg"
         );
         assert!(r.weight_std.values().all(|s| s.is_finite() && *s >= 0.0));
+        let mut ev =
+            DocEvaluator::from_observation(&cfg, &settings(), &obs, mv.bar_x).expect("evaluator");
+        ev.solve(&gamma_from_weights(&mv.weights))
+            .expect("DOC at the true weights");
+        let f_true = ev.last_objective();
+        println!("   F {:.5e} vs F(w_true) {f_true:.5e}", id.objective);
+        assert!(
+            id.objective <= f_true * (1.0 + 1e-9),
+            "case {i}: worse than w_true"
+        );
     }
 }
 
