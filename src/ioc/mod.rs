@@ -1,5 +1,6 @@
 //! (module under construction; temporary shim on branch `ident` until the `ioc` branch lands)
 
+pub mod bilevel;
 pub mod csv;
 
 /// One observed movement: sample times (s) and joint angles (rad, shoulder then elbow).
