@@ -21,6 +21,7 @@ pub mod kkt;
 pub mod msgs;
 pub mod nlp;
 pub mod node;
+pub mod plot;
 pub mod problems;
 pub mod report;
 pub mod segment;
