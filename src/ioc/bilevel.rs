@@ -44,12 +44,22 @@ impl Default for SearchSettings {
     }
 }
 
+/// What one objective evaluation gave.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Evaluation {
+    Value(f64),
+    /// The objective could not be computed here (the DOC did not solve).
+    Failed,
+    /// The caller's own budget (e.g. DOC solves) is exhausted: stop evaluating.
+    OutOfBudget,
+}
+
 /// Why the search stopped.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SearchStop {
     /// COBYLA reached its final radius (or a tolerance, or its round-off limit).
     Converged(String),
-    /// The evaluation budget ran out.
+    /// The evaluation budget (or the caller's budget) ran out.
     EvaluationLimit,
     /// The wall-time budget ran out.
     TimeLimit,
@@ -107,17 +117,20 @@ struct State<F> {
     worst: f64,
     best: Option<([f64; DIM], f64)>,
     out_of_time: bool,
+    out_of_budget: bool,
 }
 
 /// Minimises `objective` over `{gamma >= 0, sum gamma <= 1}` with COBYLA from `start`.
 ///
-/// `objective` returns `None` when it cannot be evaluated (the DOC did not solve); COBYLA is
-/// then given a value worse than any seen so far, so it moves away. COBYLA's trial points are
+/// When `objective` cannot be evaluated ([`Evaluation::Failed`]: the DOC did not solve),
+/// COBYLA is given a value worse than any seen so far, so it moves away; after
+/// [`Evaluation::OutOfBudget`] or the end of the wall-time budget the objective is not
+/// called again. COBYLA's trial points are
 /// projected onto the feasible set before evaluation (its iterates may violate
 /// `sum gamma <= 1` slightly), so every recorded value belongs to a feasible point.
 pub fn search<F>(objective: F, start: &[f64; DIM], settings: &SearchSettings) -> SearchResult
 where
-    F: FnMut(&[f64; DIM]) -> Option<f64>,
+    F: FnMut(&[f64; DIM]) -> Evaluation,
 {
     let state = RefCell::new(State {
         objective,
@@ -127,15 +140,17 @@ where
         worst: 0.0,
         best: None,
         out_of_time: false,
+        out_of_budget: false,
     });
     let evaluate = |x: &[f64], _: &mut ()| -> f64 {
         let mut s = state.borrow_mut();
         let penalty = 10.0 * s.worst + 1.0;
-        if s.evaluations >= settings.max_evaluations
-            || s.started.elapsed().as_secs_f64() > settings.max_wall_time_s
-        {
-            // COBYLA has no wall-time hook here: answer without a DOC solve until it stops.
-            s.out_of_time |= s.evaluations < settings.max_evaluations;
+        if s.out_of_budget || s.out_of_time || s.evaluations >= settings.max_evaluations {
+            // COBYLA has no stop hook here: answer without a DOC solve until it stops.
+            return penalty;
+        }
+        if s.started.elapsed().as_secs_f64() > settings.max_wall_time_s {
+            s.out_of_time = true;
             return penalty;
         }
         let mut gamma = [0.0; DIM];
@@ -143,9 +158,13 @@ where
             *g = if v.is_finite() { *v } else { 0.0 };
         }
         let gamma = project_capped_simplex(&gamma);
-        s.evaluations += 1;
         match (s.objective)(&gamma) {
-            Some(f) if f.is_finite() => {
+            Evaluation::OutOfBudget => {
+                s.out_of_budget = true;
+                penalty
+            }
+            Evaluation::Value(f) if f.is_finite() => {
+                s.evaluations += 1;
                 s.worst = s.worst.max(f);
                 if s.best.is_none_or(|(_, b)| f < b) {
                     s.best = Some((gamma, f));
@@ -153,6 +172,7 @@ where
                 f
             }
             _ => {
+                s.evaluations += 1;
                 s.failed += 1;
                 penalty
             }
@@ -182,7 +202,7 @@ where
     let s = state.into_inner();
     let stop = if s.out_of_time {
         SearchStop::TimeLimit
-    } else if s.evaluations >= settings.max_evaluations {
+    } else if s.out_of_budget || s.evaluations >= settings.max_evaluations {
         SearchStop::EvaluationLimit
     } else {
         match outcome {
@@ -221,7 +241,11 @@ mod tests {
     use super::*;
 
     fn dist(a: &[f64; DIM], b: &[f64; DIM]) -> f64 {
-        a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt()
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).powi(2))
+            .sum::<f64>()
+            .sqrt()
     }
 
     #[test]
@@ -251,7 +275,7 @@ mod tests {
     #[test]
     fn finds_interior_minimum_of_a_quadratic() {
         let target = [0.05, 0.2, 0.1, 0.15, 0.02, 0.3];
-        let f = |g: &[f64; DIM]| Some(dist(g, &target).powi(2) + 0.5);
+        let f = |g: &[f64; DIM]| Evaluation::Value(dist(g, &target).powi(2) + 0.5);
         let r = search(f, &[1.0 / 7.0; DIM], &SearchSettings::default());
         assert!(matches!(r.stop, SearchStop::Converged(_)), "{:?}", r.stop);
         assert!(dist(&r.gamma, &target) < 1e-4, "{:?}", r.gamma);
@@ -263,7 +287,7 @@ mod tests {
         // Unconstrained minimum at (0.4, 0.4, 0.4, -0.2, 0, 0): the constrained one is the
         // projection (1/3, 1/3, 1/3, 0, 0, 0) since the objective is isotropic.
         let target = [0.4, 0.4, 0.4, -0.2, 0.0, 0.0];
-        let f = |g: &[f64; DIM]| Some(dist(g, &target).powi(2));
+        let f = |g: &[f64; DIM]| Evaluation::Value(dist(g, &target).powi(2));
         let r = search(f, &[1.0 / 7.0; DIM], &SearchSettings::default());
         let expected = [1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0, 0.0, 0.0, 0.0];
         assert!(dist(&r.gamma, &expected) < 1e-3, "{:?}", r.gamma);
@@ -272,7 +296,7 @@ mod tests {
 
     #[test]
     fn budgets_and_failures_are_reported() {
-        let f = |g: &[f64; DIM]| Some(dist(g, &[0.0; DIM]));
+        let f = |g: &[f64; DIM]| Evaluation::Value(dist(g, &[0.0; DIM]));
         let settings = SearchSettings {
             max_evaluations: 10,
             ..SearchSettings::default()
@@ -284,7 +308,7 @@ mod tests {
         let mut calls = 0;
         let failing = |_: &[f64; DIM]| {
             calls += 1;
-            None
+            Evaluation::Failed
         };
         let r = search(failing, &[0.1; DIM], &settings);
         assert!(matches!(r.stop, SearchStop::Failed(_)), "{:?}", r.stop);
@@ -293,7 +317,7 @@ mod tests {
 
         let slow = |g: &[f64; DIM]| {
             std::thread::sleep(std::time::Duration::from_millis(20));
-            Some(g[0])
+            Evaluation::Value(g[0])
         };
         let settings = SearchSettings {
             max_wall_time_s: 0.05,
@@ -302,5 +326,17 @@ mod tests {
         let r = search(slow, &[0.1; DIM], &settings);
         assert_eq!(r.stop, SearchStop::TimeLimit);
         assert!(r.evaluations <= 4, "{}", r.evaluations);
+
+        let mut left = 7;
+        let budgeted = |g: &[f64; DIM]| {
+            if left == 0 {
+                return Evaluation::OutOfBudget;
+            }
+            left -= 1;
+            Evaluation::Value(dist(g, &[0.0; DIM]))
+        };
+        let r = search(budgeted, &[0.1; DIM], &SearchSettings::default());
+        assert_eq!(r.stop, SearchStop::EvaluationLimit);
+        assert_eq!(r.evaluations, 7);
     }
 }
