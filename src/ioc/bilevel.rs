@@ -14,6 +14,8 @@
 //! keeps the best point it has evaluated itself (COBYLA may return a point slightly outside
 //! the feasible set, and is not told about the budget's wall time).
 
+use super::{DocEvaluator, IocSettings, OuterResult};
+use crate::report::SegmentStatus;
 use std::cell::RefCell;
 use std::time::Instant;
 
@@ -233,6 +235,63 @@ where
                 s.evaluations
             )),
         },
+    }
+}
+
+/// Initial trust-region radius of the bilevel search in gamma: the weights of a movement
+/// are typically 0.05-0.3 away from the simplex centre.
+pub const RHO_BEGIN: f64 = 0.1;
+
+/// The bilevel outer loop on a [`DocEvaluator`], from the simplex centre (the classical
+/// baseline: no inverse-KKT estimate, no derivatives).
+///
+/// Budgets: every objective evaluation is one call of [`DocEvaluator::solve`] (one DOC
+/// solve, more when its warm start falls back), so `settings.max_doc_solves` bounds COBYLA's
+/// iterations, and `settings.max_wall_time_s` the time (both shared with RIOC's
+/// definition). COBYLA stops when its trust region reaches `settings.step_tol`, the same
+/// accuracy on gamma that RIOC's step test asks for.
+pub fn run(evaluator: &mut DocEvaluator, settings: &IocSettings) -> OuterResult {
+    let budget = settings.max_doc_solves as u64;
+    let search_settings = SearchSettings {
+        max_evaluations: settings.max_doc_solves,
+        max_wall_time_s: (settings.max_wall_time_s - evaluator.elapsed_s()).max(0.0),
+        rho_begin: RHO_BEGIN,
+        rho_end: settings.step_tol,
+    };
+    let objective = |gamma: &[f64; DIM]| {
+        if u64::from(evaluator.doc_solves()) >= budget {
+            return Evaluation::OutOfBudget;
+        }
+        match evaluator.solve(gamma) {
+            Ok(_) => Evaluation::Value(evaluator.last_objective()),
+            Err(_) => Evaluation::Failed,
+        }
+    };
+    let start = [1.0 / (DIM + 1) as f64; DIM];
+    let r = search(objective, &start, &search_settings);
+    let failures = if r.failed_evaluations > 0 {
+        format!(", {} evaluations without a DOC solution", r.failed_evaluations)
+    } else {
+        String::new()
+    };
+    let (status, reason) = match &r.stop {
+        SearchStop::Converged(why) => (SegmentStatus::Converged, why.clone()),
+        SearchStop::EvaluationLimit => (
+            SegmentStatus::MaxIterations,
+            format!("DOC-solve budget ({}) exhausted", settings.max_doc_solves),
+        ),
+        SearchStop::TimeLimit => (
+            SegmentStatus::MaxIterations,
+            format!("wall-time budget ({} s) exhausted", settings.max_wall_time_s),
+        ),
+        SearchStop::Failed(why) => (SegmentStatus::Failed, why.clone()),
+    };
+    OuterResult {
+        gamma: r.gamma,
+        objective: r.objective,
+        status,
+        reason: format!("bilevel (COBYLA, {} evaluations): {reason}{failures}", r.evaluations),
+        iterations: r.evaluations,
     }
 }
 
