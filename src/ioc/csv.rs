@@ -49,7 +49,9 @@ pub enum CsvError {
     },
     #[error("line {line}: header names column `{column}` twice")]
     DuplicateColumn { line: usize, column: String },
-    #[error("line {line}: expected {expected} comma-separated fields as in the header, found {found}")]
+    #[error(
+        "line {line}: expected {expected} comma-separated fields as in the header, found {found}"
+    )]
     FieldCount {
         line: usize,
         expected: usize,
@@ -166,13 +168,15 @@ fn parse_header(line: usize, header: &str) -> Result<([usize; 3], usize), CsvErr
     }
     let mut index = [0; 3];
     for (k, column) in COLUMNS.iter().enumerate() {
-        index[k] = names.iter().position(|n| n == column).ok_or_else(|| {
-            CsvError::MissingColumn {
-                line,
-                column,
-                found: names.join(", "),
-            }
-        })?;
+        index[k] =
+            names
+                .iter()
+                .position(|n| n == column)
+                .ok_or_else(|| CsvError::MissingColumn {
+                    line,
+                    column,
+                    found: names.join(", "),
+                })?;
     }
     Ok((index, names.len()))
 }
@@ -230,7 +234,8 @@ pub fn write_observation(path: &Path, obs: &Observation) -> Result<(), CsvError>
 mod tests {
     use super::*;
 
-    const GOOD: &str = "t,shoulder,elbow\n0,-1.4,0.2\n0.1,-1.3,0.25\n0.2,-1.2,0.3\n0.3,-1.1,0.35\n0.4,-1.0,0.4\n";
+    const GOOD: &str =
+        "t,shoulder,elbow\n0,-1.4,0.2\n0.1,-1.3,0.25\n0.2,-1.2,0.3\n0.3,-1.1,0.35\n0.4,-1.0,0.4\n";
 
     #[test]
     fn parses_good_file_and_round_trips() {
@@ -261,27 +266,47 @@ mod tests {
         assert!(err("").contains("empty"));
         assert!(err("0,1,2\n").contains("missing header"));
         let e = err("t,shoulder\n0,1\n");
-        assert!(e.contains("no column `elbow`") && e.contains("line 1"), "{e}");
+        assert!(
+            e.contains("no column `elbow`") && e.contains("line 1"),
+            "{e}"
+        );
         assert!(err("t,t,shoulder,elbow\n").contains("twice"));
         let e = err(&GOOD.replace("0.2,-1.2,0.3", "0.2,-1.2"));
         assert!(e.contains("line 4") && e.contains("found 2"), "{e}");
         let e = err(&GOOD.replace("0.2,-1.2,0.3", "0.2,abc,0.3"));
-        assert!(e.contains("line 4, column `shoulder`") && e.contains("`abc`"), "{e}");
+        assert!(
+            e.contains("line 4, column `shoulder`") && e.contains("`abc`"),
+            "{e}"
+        );
         let e = err(&GOOD.replace("0.2,-1.2,0.3", "0.2,-1.2,NaN"));
-        assert!(e.contains("line 4, column `elbow`") && e.contains("not finite"), "{e}");
+        assert!(
+            e.contains("line 4, column `elbow`") && e.contains("not finite"),
+            "{e}"
+        );
         let e = err(&GOOD.replace("0.2,-1.2,0.3", "0.2,inf,0.3"));
-        assert!(e.contains("column `shoulder`") && e.contains("not finite"), "{e}");
+        assert!(
+            e.contains("column `shoulder`") && e.contains("not finite"),
+            "{e}"
+        );
         let e = err(&GOOD.replace("0.3,-1.1", "0.2,-1.1"));
-        assert!(e.contains("line 5") && e.contains("does not increase"), "{e}");
+        assert!(
+            e.contains("line 5") && e.contains("does not increase"),
+            "{e}"
+        );
         assert!(e.contains("line 4"), "{e}");
         let e = err("t,shoulder,elbow\n0,1,2\n1,1,2\n");
-        assert!(e.contains("only 2 samples") && e.contains("at least 5"), "{e}");
+        assert!(
+            e.contains("only 2 samples") && e.contains("at least 5"),
+            "{e}"
+        );
     }
 
     #[test]
     fn file_errors_name_the_file() {
         let missing = Path::new("/nonexistent/dir/obs.csv");
-        let e = read_observation(missing).expect_err("missing file").to_string();
+        let e = read_observation(missing)
+            .expect_err("missing file")
+            .to_string();
         assert!(e.contains("/nonexistent/dir/obs.csv"), "{e}");
     }
 }
