@@ -66,7 +66,8 @@ pub struct Case {
 /// Bar position of the experiment (m).
 pub const BAR_X: f64 = 0.55;
 
-/// P1-P5: from the arm hanging down to a raised forearm, each with its own weights.
+/// P1-P5: fingertip starting hanging low (P1, P2), at the chest (P3) and raised above the
+/// shoulder (P4, P5), each movement with its own weights.
 pub const CASES: [Case; 5] = [
     Case {
         name: "P1",
@@ -76,13 +77,13 @@ pub const CASES: [Case; 5] = [
     },
     Case {
         name: "P2",
-        q_init: [-1.0, 0.9],
+        q_init: [-1.5, 1.0],
         duration: 0.9,
         weights: [0.20, 0.10, 0.10, 0.05, 0.25, 0.20, 0.10],
     },
     Case {
         name: "P3",
-        q_init: [-0.5, 1.5],
+        q_init: [-0.8, 2.2],
         duration: 1.1,
         weights: [0.10, 0.15, 0.20, 0.15, 0.05, 0.25, 0.10],
     },

@@ -108,8 +108,14 @@ pub fn sample(traj: &Trajectory, rate_hz: f64) -> Result<Movement, SynthError> {
         });
     }
     let t = sample_times(duration, rate_hz);
-    let q = t.iter().map(|&s| interpolate(&traj.q, traj.dt, s)).collect();
-    let dq = t.iter().map(|&s| interpolate(&traj.dq, traj.dt, s)).collect();
+    let q = t
+        .iter()
+        .map(|&s| interpolate(&traj.q, traj.dt, s))
+        .collect();
+    let dq = t
+        .iter()
+        .map(|&s| interpolate(&traj.dq, traj.dt, s))
+        .collect();
     Ok(Movement { t, q, dq })
 }
 
@@ -203,11 +209,47 @@ mod tests {
         assert_ne!(a, c);
         let values: Vec<f64> = a.iter().flatten().copied().collect();
         let mean = values.iter().sum::<f64>() / values.len() as f64;
-        let std = (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / values.len() as f64).sqrt();
+        let std =
+            (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / values.len() as f64).sqrt();
         // 10000 samples: the sample std is within a few percent of the true one.
         assert!((std - 0.01).abs() < 0.0004, "{std}");
         assert!(mean.abs() < 0.0004, "{mean}");
         assert!(add_noise(&mut c, f64::NAN, 0).is_err());
         assert!(add_noise(&mut c, -1.0, 0).is_err());
+    }
+
+    #[test]
+    fn movement_samples_the_doc_optimum() {
+        let cfg = ArmConfig::default();
+        let spec = DocSpec::default();
+        let m = movement(&cfg, &spec, &IpmSettings::default(), 100.0).expect("movement");
+        assert_eq!(m.t.len(), 101);
+        assert_eq!(m.t[100], 1.0);
+        // Linear equality constraints hold to rounding.
+        assert!(
+            (0..2).all(|j| (m.q[0][j] - spec.q_init[j]).abs() < 1e-12),
+            "{:?}",
+            m.q[0]
+        );
+        assert!(m.dq[0].iter().all(|v| v.abs() < 1e-12), "{:?}", m.dq[0]);
+        // Final rest on the bar: dq_N = 0 and Px(q_N) = bar_x, to the IPM tolerance.
+        let model = crate::arm::ArmModel::new(&cfg.arm);
+        let tip = model.fingertip(m.q[100]);
+        assert!((tip[0] - spec.bar_x).abs() < 1e-7, "tip {tip:?}");
+        assert!(m.dq[100].iter().all(|v| v.abs() < 1e-7), "{:?}", m.dq[100]);
+        // 100 Hz on a 50-interval grid: every other sample is a node, the others midpoints,
+        // and the movement goes somewhere.
+        assert!((m.q[50][0] - spec.q_init[0]).abs() > 0.1);
+        let mid = [0, 1].map(|j| 0.5 * (m.q[40][j] + m.q[42][j]));
+        assert!((m.q[41][0] - mid[0]).abs() < 1e-12 && (m.q[41][1] - mid[1]).abs() < 1e-12);
+
+        let bad = DocSpec {
+            weights: [0.2; 7],
+            ..DocSpec::default()
+        };
+        let e = movement(&cfg, &bad, &IpmSettings::default(), 100.0).expect_err("sum 1.4");
+        assert!(e.to_string().contains("sum to 1"), "{e}");
+        let e = movement(&cfg, &spec, &IpmSettings::default(), 0.0).expect_err("rate 0");
+        assert!(e.to_string().contains("rate"), "{e}");
     }
 }
