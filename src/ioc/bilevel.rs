@@ -14,13 +14,13 @@
 //! keeps the best point it has evaluated itself (COBYLA may return a point slightly outside
 //! the feasible set, and is not told about the budget's wall time).
 
-use super::{DocEvaluator, IocSettings, OuterResult};
+use super::{DocEvaluator, IocSettings, OuterResult, NUM_GAMMA};
 use crate::report::SegmentStatus;
 use std::cell::RefCell;
 use std::time::Instant;
 
 /// Dimension of gamma (the seventh weight is `1 - sum gamma`).
-pub const DIM: usize = 6;
+const DIM: usize = NUM_GAMMA;
 
 /// Budgets and tolerances of the derivative-free search.
 #[derive(Debug, Clone, PartialEq)]
@@ -101,14 +101,6 @@ pub fn project_capped_simplex(g: &[f64; DIM]) -> [f64; DIM] {
         }
     }
     g.map(|v| (v - theta).max(0.0))
-}
-
-/// Seven weights from gamma: `w = (gamma, 1 - sum gamma)`.
-pub fn weights_from_gamma(gamma: &[f64; DIM]) -> [f64; DIM + 1] {
-    let mut w = [0.0; DIM + 1];
-    w[..DIM].copy_from_slice(gamma);
-    w[DIM] = 1.0 - gamma.iter().sum::<f64>();
-    w
 }
 
 struct State<F> {
@@ -328,7 +320,6 @@ mod tests {
         // Known projection: (-0.5, 0.2, 2, 0.1, 0, 0.3) -> (0, 0, 1, 0, 0, 0).
         let p = project_capped_simplex(&cases[1]);
         assert!(dist(&p, &[0.0, 0.0, 1.0, 0.0, 0.0, 0.0]) < 1e-14, "{p:?}");
-        assert_eq!(weights_from_gamma(&[0.1; DIM])[DIM], 1.0 - 0.6);
     }
 
     #[test]
