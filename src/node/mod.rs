@@ -1,1 +1,15 @@
-//! (module under construction)
+//! The ROS 2 node and the pipeline it shares with the replay harness.
+//!
+//! - [`pipeline`]: sans-IO joint states -> segments -> results, and the
+//!   [`pipeline::SegmentIdentifier`] that identification plugs into.
+//! - [`dispatch`]: the bounded identification queue on tokio's blocking pool (node).
+//! - [`outputs`]: `CostWeights`, `JointTrajectory` and `DiagnosticArray` built from results.
+
+pub mod dispatch;
+pub mod outputs;
+pub mod pipeline;
+
+pub use dispatch::{Dispatcher, ShutdownSummary, Sink};
+pub use pipeline::{
+    Identified, Pipeline, Reconstructed, SegmentIdentifier, SegmentResult, Tally, Work,
+};

@@ -1,0 +1,237 @@
+//! The pipeline shared by the ROS node and the replay harness: joint states in, one
+//! [`SegmentResult`] per detected movement out.
+//!
+//! [`Pipeline`] is synchronous and sans-IO: it turns messages into samples, runs the
+//! [`Segmenter`], answers rejected segments at once and hands pointing movements out as
+//! [`Work::Identify`]. Who runs the identification (in line for the replay, a bounded queue
+//! on tokio's blocking pool for the node) is the caller's business; [`Pipeline::complete`]
+//! turns an identification into the result with the segment's id and times.
+
+use crate::msgs::JointState;
+use crate::report::{Method, SegmentReport, SegmentStatus};
+use crate::segment::{
+    DropReason, JointInput, PointingTarget, Segment, Segmenter, SegmenterSettings, SegmenterStats,
+    SettingsError, Verdict,
+};
+use std::collections::BTreeMap;
+
+/// A reconstructed (optimal) movement: times in the segment's seconds, angles (rad) and
+/// velocities (rad/s) of the two joints.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reconstructed {
+    pub t: Vec<f64>,
+    pub q: Vec<[f64; 2]>,
+    pub dq: Vec<[f64; 2]>,
+}
+
+/// What an identifier returns for one segment (id, start and end are set by the pipeline).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Identified {
+    pub report: SegmentReport,
+    pub reconstruction: Option<Reconstructed>,
+}
+
+/// Identifies the cost weights of one pointing movement. Must not panic; failures are a
+/// `Failed` status with a reason.
+pub trait SegmentIdentifier: Send + Sync {
+    fn method(&self) -> Method;
+    fn identify(&self, segment: &Segment) -> Identified;
+}
+
+/// The final answer for one segment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SegmentResult {
+    /// Report with `start`/`end` in seconds from the pipeline's time origin.
+    pub report: SegmentReport,
+    /// Absolute onset and offset (stream seconds), for message stamps.
+    pub start: f64,
+    pub end: f64,
+    pub reconstruction: Option<Reconstructed>,
+}
+
+/// What to do with a completed segment.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Work {
+    /// Already answered (rejected by the segmenter).
+    Done(SegmentResult),
+    /// A pointing movement to identify.
+    Identify(Segment),
+}
+
+/// Counters of results, for diagnostics and the replay summary.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Tally {
+    pub segments: u64,
+    pub converged: u64,
+    pub max_iterations: u64,
+    pub failed: u64,
+    pub rejected: u64,
+    /// Solve time of the latest identified segment (s).
+    pub last_solve_time_s: Option<f64>,
+}
+
+impl Tally {
+    pub fn record(&mut self, result: &SegmentResult) {
+        self.segments += 1;
+        match result.report.status {
+            SegmentStatus::Converged => self.converged += 1,
+            SegmentStatus::MaxIterations => self.max_iterations += 1,
+            SegmentStatus::Failed => self.failed += 1,
+            SegmentStatus::Rejected => self.rejected += 1,
+        }
+        if result.report.status != SegmentStatus::Rejected {
+            self.last_solve_time_s = Some(result.report.solve_time_s);
+        }
+    }
+
+    /// Segments that got weights (converged or stopped on a budget).
+    pub fn identified(&self) -> u64 {
+        self.converged + self.max_iterations
+    }
+}
+
+/// The sans-IO front of the pipeline.
+#[derive(Debug, Clone)]
+pub struct Pipeline {
+    segmenter: Segmenter,
+    method: Method,
+    origin: Option<f64>,
+    messages: u64,
+}
+
+impl Pipeline {
+    pub fn new(
+        settings: SegmenterSettings,
+        target: PointingTarget,
+        method: Method,
+    ) -> Result<Self, SettingsError> {
+        Ok(Self {
+            segmenter: Segmenter::new(settings, target)?,
+            method,
+            origin: None,
+            messages: 0,
+        })
+    }
+
+    /// Time of the first message (s); report times are relative to it.
+    pub fn origin(&self) -> Option<f64> {
+        self.origin
+    }
+
+    pub fn joint_names(&self) -> &[String; 2] {
+        &self.segmenter.settings().joint_names
+    }
+
+    pub fn segmenter_stats(&self) -> &SegmenterStats {
+        self.segmenter.stats()
+    }
+
+    /// Messages offered so far (accepted or dropped).
+    pub fn messages(&self) -> u64 {
+        self.messages
+    }
+
+    /// Feeds one `JointState`. Its time is the header stamp, or `fallback_t` (receive or
+    /// log time, seconds) when the stamp is zero. Returns why the message was dropped, if
+    /// it was, and the work its segments need.
+    pub fn push_joint_state(
+        &mut self,
+        msg: &JointState,
+        fallback_t: f64,
+    ) -> (Result<(), DropReason>, Vec<Work>) {
+        let stamp = msg.header.stamp;
+        let t = if stamp.sec == 0 && stamp.nanosec == 0 {
+            fallback_t
+        } else if stamp.nanosec >= 1_000_000_000 {
+            f64::NAN
+        } else {
+            stamp.as_secs_f64()
+        };
+        let input = JointInput {
+            t,
+            names: &msg.name,
+            position: &msg.position,
+            velocity: &msg.velocity,
+        };
+        self.push(&input)
+    }
+
+    /// Feeds one sample (see [`Segmenter::push`]).
+    pub fn push<S: AsRef<str>>(
+        &mut self,
+        input: &JointInput<'_, S>,
+    ) -> (Result<(), DropReason>, Vec<Work>) {
+        self.messages += 1;
+        if self.origin.is_none() && input.t.is_finite() {
+            self.origin = Some(input.t);
+        }
+        match self.segmenter.push(input) {
+            Ok(segments) => (Ok(()), self.triage(segments)),
+            Err(reason) => (Err(reason), Vec::new()),
+        }
+    }
+
+    /// Ends the stream (see [`Segmenter::finish`]).
+    pub fn finish(&mut self) -> Vec<Work> {
+        let segments = self.segmenter.finish();
+        self.triage(segments)
+    }
+
+    fn triage(&self, segments: Vec<Segment>) -> Vec<Work> {
+        segments
+            .into_iter()
+            .map(|s| match &s.verdict {
+                Verdict::Pointing => Work::Identify(s),
+                Verdict::Rejected(reason) => {
+                    let reason = reason.clone();
+                    Work::Done(self.rejected(&s, reason))
+                }
+            })
+            .collect()
+    }
+
+    /// A rejected result for `segment` (also used when the identification queue is full).
+    pub fn rejected(&self, segment: &Segment, reason: String) -> SegmentResult {
+        let report = SegmentReport {
+            id: 0,
+            start: 0.0,
+            end: 0.0,
+            status: SegmentStatus::Rejected,
+            reason,
+            weights: BTreeMap::new(),
+            weight_std: BTreeMap::new(),
+            rmse_deg: None,
+            solve_time_s: 0.0,
+            doc_solves: 0,
+            method: self.method,
+            singular_values: Vec::new(),
+        };
+        self.complete(
+            segment,
+            Identified {
+                report,
+                reconstruction: None,
+            },
+        )
+    }
+
+    /// The result of an identification of `segment`, with its id and times filled in.
+    pub fn complete(&self, segment: &Segment, identified: Identified) -> SegmentResult {
+        complete(self.origin, segment, identified)
+    }
+}
+
+/// [`Pipeline::complete`] without the pipeline (for workers that only keep the origin).
+pub fn complete(origin: Option<f64>, segment: &Segment, identified: Identified) -> SegmentResult {
+    let origin = origin.unwrap_or(segment.start);
+    let mut report = identified.report;
+    report.id = segment.id;
+    report.start = segment.start - origin;
+    report.end = segment.end - origin;
+    SegmentResult {
+        report,
+        start: segment.start,
+        end: segment.end,
+        reconstruction: identified.reconstruction,
+    }
+}
