@@ -13,3 +13,4 @@ pub use dispatch::{Dispatcher, ShutdownSummary, Sink};
 pub use pipeline::{
     Identified, Pipeline, Reconstructed, SegmentIdentifier, SegmentResult, Tally, Work,
 };
+pub mod params;
