@@ -14,3 +14,4 @@ pub use pipeline::{
     Identified, Pipeline, Reconstructed, SegmentIdentifier, SegmentResult, Tally, Work,
 };
 pub mod params;
+pub mod ros;
