@@ -15,3 +15,5 @@ pub use pipeline::{
 };
 pub mod params;
 pub mod ros;
+pub mod play;
+pub mod replay;

@@ -1,0 +1,298 @@
+//! The replay harness: a recorded `JointState` topic through the node's pipeline,
+//! in-process and as fast as the identification allows.
+
+use super::outputs::{self, Health};
+use super::pipeline::{Pipeline, SegmentIdentifier, SegmentResult, Tally, Work};
+use crate::bag::{self, BagError, BagWriter, Qos};
+use crate::msgs::{CostWeights, DiagnosticArray, JointState, JointTrajectory};
+use crate::report::{Report, SegmentStatus};
+use crate::segment::SegmenterStats;
+use std::path::{Path, PathBuf};
+
+/// Why a replay could not run (a damaged bag is not an error: its readable part is used).
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    #[error("reading the bag: {0}")]
+    Read(#[source] BagError),
+    #[error("recording to {}: {source}", path.display())]
+    Record {
+        path: PathBuf,
+        #[source]
+        source: BagError,
+    },
+}
+
+/// What to replay and where outputs go.
+#[derive(Debug, Clone)]
+pub struct ReplayOptions {
+    pub topic: String,
+    /// Record inputs and outputs into this MCAP file.
+    pub record: Option<PathBuf>,
+    /// Output topic names (resolved, as the node would publish them).
+    pub cost_weights_topic: String,
+    pub reconstruction_topic: String,
+    pub diagnostics_topic: String,
+    pub frame_id: String,
+    pub node_name: String,
+    pub progress: bool,
+}
+
+impl Default for ReplayOptions {
+    fn default() -> Self {
+        Self {
+            topic: "/joint_states".into(),
+            record: None,
+            cost_weights_topic: "/rioc/cost_weights".into(),
+            reconstruction_topic: "/rioc/reconstruction".into(),
+            diagnostics_topic: "/diagnostics".into(),
+            frame_id: String::new(),
+            node_name: "rioc".into(),
+            progress: false,
+        }
+    }
+}
+
+/// Everything a replay produced.
+#[derive(Debug, Clone)]
+pub struct ReplayOutcome {
+    /// One per detected segment, in order.
+    pub results: Vec<SegmentResult>,
+    pub tally: Tally,
+    pub segmenter: SegmenterStats,
+    pub messages: u64,
+    /// The first few reasons messages were dropped for (all are counted in `segmenter`).
+    pub drop_examples: Vec<String>,
+    /// Where the bag is damaged, if it is (the messages before the damage were replayed).
+    pub damage: Option<String>,
+    /// Messages whose bytes did not decode as JointState (skipped).
+    pub undecodable: usize,
+}
+
+impl ReplayOutcome {
+    pub fn report(&self) -> Report {
+        Report {
+            segments: self.results.iter().map(|r| r.report.clone()).collect(),
+        }
+    }
+}
+
+struct Recorder {
+    path: PathBuf,
+    writer: BagWriter,
+    input: bag::Channel<JointState>,
+    weights: bag::Channel<CostWeights>,
+    trajectory: bag::Channel<JointTrajectory>,
+    diagnostics: bag::Channel<DiagnosticArray>,
+}
+
+impl Recorder {
+    fn create(path: &Path, opts: &ReplayOptions) -> Result<Self, BagError> {
+        let mut writer = BagWriter::create(path)?;
+        let input = writer.add_channel_with_qos::<JointState>(&opts.topic, Qos::sensor_data(10))?;
+        let weights =
+            writer.add_channel_with_qos::<CostWeights>(&opts.cost_weights_topic, Qos::latched(100))?;
+        let trajectory = writer.add_channel::<JointTrajectory>(&opts.reconstruction_topic)?;
+        let diagnostics = writer.add_channel::<DiagnosticArray>(&opts.diagnostics_topic)?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            writer,
+            input,
+            weights,
+            trajectory,
+            diagnostics,
+        })
+    }
+}
+
+/// Replays `bag_path` through `pipeline`, identifying pointing movements in line.
+pub fn replay(
+    bag_path: &Path,
+    mut pipeline: Pipeline,
+    identifier: &dyn SegmentIdentifier,
+    opts: &ReplayOptions,
+) -> Result<ReplayOutcome, ReplayError> {
+    let read = bag::read_joint_states(bag_path, &opts.topic).map_err(ReplayError::Read)?;
+    let mut recorder = match &opts.record {
+        Some(p) => Some(Recorder::create(p, opts).map_err(|source| ReplayError::Record {
+            path: p.clone(),
+            source,
+        })?),
+        None => None,
+    };
+    let bar = opts.progress.then(|| {
+        let bar = indicatif::ProgressBar::new(read.messages.len() as u64);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} messages, {msg} [{elapsed_precise}]",
+        ) {
+            bar.set_style(style);
+        }
+        bar
+    });
+    let mut results = Vec::new();
+    let mut tally = Tally::default();
+    let mut drop_examples = Vec::new();
+    let names = pipeline.joint_names().clone();
+    let mut last_log_time = 0u64;
+    let mut handle = |pipeline: &Pipeline,
+                      work: Vec<Work>,
+                      log_time: u64,
+                      recorder: &mut Option<Recorder>|
+     -> Result<(), ReplayError> {
+        for w in work {
+            let r = match w {
+                Work::Done(r) => r,
+                Work::Identify(seg) => pipeline.complete(&seg, identifier.identify(&seg)),
+            };
+            tally.record(&r);
+            if let Some(rec) = recorder.as_mut() {
+                let fail = |source| ReplayError::Record {
+                    path: rec.path.clone(),
+                    source,
+                };
+                let cw = outputs::cost_weights(&r, &opts.frame_id);
+                rec.writer.write(rec.weights, log_time, &cw).map_err(fail)?;
+                if let Some(traj) = outputs::trajectory(&r, &names, &opts.frame_id) {
+                    let fail = |source| ReplayError::Record {
+                        path: rec.path.clone(),
+                        source,
+                    };
+                    rec.writer.write(rec.trajectory, log_time, &traj).map_err(fail)?;
+                }
+            }
+            if let Some(b) = &bar {
+                b.set_message(format!(
+                    "{} segments, {} identified",
+                    tally.segments,
+                    tally.identified()
+                ));
+            }
+            results.push(r);
+        }
+        Ok(())
+    };
+    for (log_time, msg) in &read.messages {
+        last_log_time = *log_time;
+        let (status, work) = pipeline.push_joint_state(msg, *log_time as f64 * 1e-9);
+        if let Err(reason) = status {
+            if drop_examples.len() < 10 {
+                drop_examples.push(format!("t = {:.3} s: {reason}", *log_time as f64 * 1e-9));
+            }
+        }
+        if let Some(rec) = recorder.as_mut() {
+            rec.writer
+                .write(rec.input, *log_time, msg)
+                .map_err(|source| ReplayError::Record {
+                    path: rec.path.clone(),
+                    source,
+                })?;
+        }
+        handle(&pipeline, work, *log_time, &mut recorder)?;
+        if let Some(b) = &bar {
+            b.inc(1);
+        }
+    }
+    let work = pipeline.finish();
+    handle(&pipeline, work, last_log_time, &mut recorder)?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let segmenter = pipeline.segmenter_stats().clone();
+    if let Some(mut rec) = recorder {
+        let health = Health {
+            tally: tally.clone(),
+            segmenter: segmenter.clone(),
+            messages: pipeline.messages(),
+            last_drop: drop_examples.last().cloned(),
+            ..Health::default()
+        };
+        let diag = outputs::diagnostics(&health, &opts.node_name, last_log_time as f64 * 1e-9);
+        let path = rec.path.clone();
+        let fail = |source| ReplayError::Record { path, source };
+        rec.writer
+            .write(rec.diagnostics, last_log_time, &diag)
+            .map_err(fail)?;
+        let path = rec.path.clone();
+        rec.writer
+            .finish()
+            .map_err(|source| ReplayError::Record { path, source })?;
+    }
+    Ok(ReplayOutcome {
+        results,
+        tally,
+        segmenter,
+        messages: pipeline.messages(),
+        drop_examples,
+        damage: read.damage,
+        undecodable: read.undecodable.len(),
+    })
+}
+
+/// The per-segment summary table (plain text, one line per segment) with a legend.
+pub fn summary_table(outcome: &ReplayOutcome) -> String {
+    let names: Vec<&str> = crate::arm::CostTerm::ALL.iter().map(|c| c.name()).collect();
+    let short: Vec<String> = names
+        .iter()
+        .map(|n| n.split('_').map(|p| &p[..1.min(p.len())]).collect::<String>())
+        .collect();
+    let mut out = String::new();
+    out.push_str(&format!(
+        "{:>3} {:>8} {:>8} {:<10} {:>7} {:>7}",
+        "id", "start s", "end s", "status", "rmse°", "time s"
+    ));
+    for s in &short {
+        out.push_str(&format!(" {s:>6}"));
+    }
+    out.push_str("  reason\n");
+    for r in &outcome.results {
+        let rep = &r.report;
+        let status = match rep.status {
+            SegmentStatus::Converged => "converged",
+            SegmentStatus::MaxIterations => "max_iter",
+            SegmentStatus::Failed => "failed",
+            SegmentStatus::Rejected => "rejected",
+        };
+        out.push_str(&format!(
+            "{:>3} {:>8.3} {:>8.3} {:<10} {:>7} {:>7}",
+            rep.id,
+            rep.start,
+            rep.end,
+            status,
+            rep.rmse_deg.map_or("-".to_string(), |v| format!("{v:.3}")),
+            if rep.status == SegmentStatus::Rejected {
+                "-".to_string()
+            } else {
+                format!("{:.3}", rep.solve_time_s)
+            },
+        ));
+        for n in &names {
+            match rep.weights.get(*n) {
+                Some(w) => out.push_str(&format!(" {w:>6.3}")),
+                None => out.push_str(&format!(" {:>6}", "-")),
+            }
+        }
+        out.push_str(&format!("  {}\n", rep.reason));
+    }
+    let legend: Vec<String> = short
+        .iter()
+        .zip(&names)
+        .map(|(s, n)| format!("{s} = {n}"))
+        .collect();
+    out.push_str(&format!("weights: {}\n", legend.join(", ")));
+    let t = &outcome.tally;
+    out.push_str(&format!(
+        "{} messages ({} dropped{}), {} segments: {} identified ({} converged), {} rejected, {} failed\n",
+        outcome.messages,
+        outcome.segmenter.dropped_total(),
+        if outcome.undecodable > 0 {
+            format!(", {} undecodable", outcome.undecodable)
+        } else {
+            String::new()
+        },
+        t.segments,
+        t.identified(),
+        t.converged,
+        t.rejected,
+        t.failed
+    ));
+    out
+}
