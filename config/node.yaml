@@ -23,3 +23,8 @@ rioc:
       max_duration: 4.0           # longer movements are rejected [s]
       max_gap: 0.25               # a larger gap in the stream restarts segmentation [s]
       bar_tolerance: 0.02         # pointing: final fingertip x within this of bar_x [m]
+    ioc:                          # identification (crate::ioc::IocSettings; others default)
+      nodes: 50                   # DOC grid intervals N
+      max_iterations: 50          # outer-loop iterations per segment
+      max_wall_time_s: 30.0       # wall-time budget per segment [s]
+      multistart: true            # also start from the inverse-KKT estimate, keep the best

@@ -1,1 +1,37 @@
-fn main() {}
+//! The `rioc` command: DOC solves, identification, the ROS 2 node and the replay harness.
+
+use clap::{Parser, Subcommand};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "rioc",
+    version,
+    about = "Riemannian inverse optimal control of arm pointing movements"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run the ROS 2 node: joint states in, identified cost weights out.
+    Node(rioc::node::cli::NodeArgs),
+    /// Replay a recorded bag through the node's pipeline, without ROS.
+    Replay(rioc::node::cli::ReplayArgs),
+    /// Publish a recorded JointState topic onto DDS at its recorded timing.
+    Play(rioc::node::cli::PlayArgs),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Node(args) => rioc::node::cli::run_node(args),
+        Command::Replay(args) => rioc::node::cli::run_replay(args),
+        Command::Play(args) => rioc::node::cli::run_play(args),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(2);
+    }
+}

@@ -13,7 +13,10 @@ pub use dispatch::{Dispatcher, ShutdownSummary, Sink};
 pub use pipeline::{
     Identified, Pipeline, Reconstructed, SegmentIdentifier, SegmentResult, Tally, Work,
 };
+pub mod cli;
+pub mod figure;
+pub mod identifier;
 pub mod params;
-pub mod ros;
 pub mod play;
 pub mod replay;
+pub mod ros;

@@ -7,6 +7,7 @@
 //! in order, then `-p` overrides in order. Nested YAML maps are ROS's dotted names:
 //! `segmenter.onset_speed` is `segmenter: {onset_speed: ..}`.
 
+use crate::ioc::IocSettings;
 use crate::report::Method;
 use crate::segment::SegmenterSettings;
 use serde::{Deserialize, Serialize};
@@ -60,6 +61,8 @@ pub struct NodeParams {
     /// On Ctrl-C, time given to queued identifications before they are reported unfinished.
     pub shutdown_grace_s: f64,
     pub segmenter: SegmenterSettings,
+    /// The identification (`crate::ioc`): grid nodes, budgets, solver settings.
+    pub ioc: IocSettings,
 }
 
 impl Default for NodeParams {
@@ -73,6 +76,7 @@ impl Default for NodeParams {
             diagnostics_period_s: 1.0,
             shutdown_grace_s: 10.0,
             segmenter: SegmenterSettings::default(),
+            ioc: IocSettings::default(),
         }
     }
 }
@@ -98,6 +102,9 @@ impl NodeParams {
             }
         }
         self.segmenter
+            .validate()
+            .map_err(|e| ParamError::Invalid(e.to_string()))?;
+        self.ioc
             .validate()
             .map_err(|e| ParamError::Invalid(e.to_string()))
     }
@@ -228,7 +235,9 @@ fn params_from_file(path: &Path, node: &str, fq: &str) -> Result<Mapping, ParamE
     let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
     let doc: Value = serde_yaml::from_str(&text).map_err(|e| fail(e.to_string()))?;
     let Value::Mapping(top) = doc else {
-        return Err(fail("expected a map of node names to `ros__parameters`".into()));
+        return Err(fail(
+            "expected a map of node names to `ros__parameters`".into(),
+        ));
     };
     let mut out = Mapping::new();
     for (key, entry) in &top {
@@ -242,11 +251,7 @@ fn params_from_file(path: &Path, node: &str, fq: &str) -> Result<Mapping, ParamE
         match entry.get("ros__parameters") {
             Some(Value::Mapping(p)) => merge(&mut out, p),
             Some(Value::Null) => {}
-            _ => {
-                return Err(fail(format!(
-                    "entry '{key}' has no `ros__parameters:` map"
-                )))
-            }
+            _ => return Err(fail(format!("entry '{key}' has no `ros__parameters:` map"))),
         }
     }
     Ok(out)
@@ -306,7 +311,11 @@ pub fn parse_ros_args(
             }
             "--log-level" => {
                 let v = value(arg)?;
-                let level = v.rsplit(':').next().unwrap_or_default().to_ascii_lowercase();
+                let level = v
+                    .rsplit(':')
+                    .next()
+                    .unwrap_or_default()
+                    .to_ascii_lowercase();
                 log_level = match level.as_str() {
                     "debug" => LogLevel::Debug,
                     "info" => LogLevel::Info,

@@ -47,6 +47,9 @@ pub struct SegmentResult {
     pub start: f64,
     pub end: f64,
     pub reconstruction: Option<Reconstructed>,
+    /// The observed samples of the segment (stream seconds, rad).
+    pub observed_t: Vec<f64>,
+    pub observed_q: Vec<[f64; 2]>,
 }
 
 /// What to do with a completed segment.
@@ -233,5 +236,7 @@ pub fn complete(origin: Option<f64>, segment: &Segment, identified: Identified) 
         start: segment.start,
         end: segment.end,
         reconstruction: identified.reconstruction,
+        observed_t: segment.t.clone(),
+        observed_q: segment.q.clone(),
     }
 }

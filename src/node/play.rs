@@ -65,7 +65,9 @@ pub fn play(
         let publisher = node
             .create_publisher::<JointState>(&t, Some(qos))
             .map_err(|e| NodeError::Dds(format!("publisher: {e:?}")))?;
-        let spinner = node.spinner().map_err(|e| NodeError::Dds(format!("spinner: {e:?}")))?;
+        let spinner = node
+            .spinner()
+            .map_err(|e| NodeError::Dds(format!("spinner: {e:?}")))?;
         tokio::spawn(spinner.spin());
         let waiting = publisher.wait_for_subscription(&node);
         if tokio::time::timeout(wait, waiting).await.is_err() {

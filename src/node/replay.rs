@@ -89,8 +89,8 @@ impl Recorder {
     fn create(path: &Path, opts: &ReplayOptions) -> Result<Self, BagError> {
         let mut writer = BagWriter::create(path)?;
         let input = writer.add_channel_with_qos::<JointState>(&opts.topic, Qos::sensor_data(10))?;
-        let weights =
-            writer.add_channel_with_qos::<CostWeights>(&opts.cost_weights_topic, Qos::latched(100))?;
+        let weights = writer
+            .add_channel_with_qos::<CostWeights>(&opts.cost_weights_topic, Qos::latched(100))?;
         let trajectory = writer.add_channel::<JointTrajectory>(&opts.reconstruction_topic)?;
         let diagnostics = writer.add_channel::<DiagnosticArray>(&opts.diagnostics_topic)?;
         Ok(Self {
@@ -113,10 +113,12 @@ pub fn replay(
 ) -> Result<ReplayOutcome, ReplayError> {
     let read = bag::read_joint_states(bag_path, &opts.topic).map_err(ReplayError::Read)?;
     let mut recorder = match &opts.record {
-        Some(p) => Some(Recorder::create(p, opts).map_err(|source| ReplayError::Record {
-            path: p.clone(),
-            source,
-        })?),
+        Some(p) => Some(
+            Recorder::create(p, opts).map_err(|source| ReplayError::Record {
+                path: p.clone(),
+                source,
+            })?,
+        ),
         None => None,
     };
     let bar = opts.progress.then(|| {
@@ -156,7 +158,9 @@ pub fn replay(
                         path: rec.path.clone(),
                         source,
                     };
-                    rec.writer.write(rec.trajectory, log_time, &traj).map_err(fail)?;
+                    rec.writer
+                        .write(rec.trajectory, log_time, &traj)
+                        .map_err(fail)?;
                 }
             }
             if let Some(b) = &bar {
@@ -232,7 +236,11 @@ pub fn summary_table(outcome: &ReplayOutcome) -> String {
     let names: Vec<&str> = crate::arm::CostTerm::ALL.iter().map(|c| c.name()).collect();
     let short: Vec<String> = names
         .iter()
-        .map(|n| n.split('_').map(|p| &p[..1.min(p.len())]).collect::<String>())
+        .map(|n| {
+            n.split('_')
+                .map(|p| &p[..1.min(p.len())])
+                .collect::<String>()
+        })
         .collect();
     let mut out = String::new();
     out.push_str(&format!(

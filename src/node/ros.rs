@@ -16,8 +16,8 @@ use crate::report::SegmentStatus;
 use crate::segment::{DropKind, PointingTarget};
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 use ros2_client::{
-    Context, ContextOptions, Name, NodeLoggingHandle, NodeName, NodeOptions, Publisher,
-    QosProfile, RosoutRaw,
+    Context, ContextOptions, Name, NodeLoggingHandle, NodeName, NodeOptions, Publisher, QosProfile,
+    RosoutRaw,
 };
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
@@ -96,14 +96,20 @@ struct DropLog {
 impl DropLog {
     fn note(&mut self, log: &Logger, kind: DropKind, reason: &str) {
         let now = Instant::now();
-        let entry = self.last.entry(kind).or_insert((now - Duration::from_secs(2), 0));
+        let entry = self
+            .last
+            .entry(kind)
+            .or_insert((now - Duration::from_secs(2), 0));
         if now.duration_since(entry.0) >= Duration::from_secs(1) {
             let more = if entry.1 > 0 {
                 format!(" ({} more of this kind since the last report)", entry.1)
             } else {
                 String::new()
             };
-            log.log(LogLevel::Warn, &format!("dropped a joint state: {reason}{more}"));
+            log.log(
+                LogLevel::Warn,
+                &format!("dropped a joint state: {reason}{more}"),
+            );
             *entry = (now, 0);
         } else {
             entry.1 += 1;
@@ -174,12 +180,11 @@ async fn serve(
         .map_err(|e| NodeError::Settings(e.to_string()))?;
     let context = Context::with_options(ContextOptions::new().domain_id(args.domain_id))
         .map_err(dds("creating the DDS participant"))?;
-    let node_name = NodeName::new(&args.namespace, &args.node_name).map_err(|e| {
-        NodeError::Name {
+    let node_name =
+        NodeName::new(&args.namespace, &args.node_name).map_err(|e| NodeError::Name {
             name: args.fully_qualified_name(),
             problem: e.to_string(),
-        }
-    })?;
+        })?;
     let mut node = context
         .new_node(node_name, NodeOptions::new().enable_rosout(true))
         .map_err(dds("creating the node"))?;
@@ -254,11 +259,17 @@ async fn serve(
             };
             log.log(level, &describe(&r));
             if let Err(e) = cw_pub.publish(outputs::cost_weights(&r, &frame)) {
-                log.log(LogLevel::Error, &format!("cannot publish CostWeights: {e:?}"));
+                log.log(
+                    LogLevel::Error,
+                    &format!("cannot publish CostWeights: {e:?}"),
+                );
             }
             if let Some(traj) = outputs::trajectory(&r, &names, &frame) {
                 if let Err(e) = rec_pub.publish(traj) {
-                    log.log(LogLevel::Error, &format!("cannot publish JointTrajectory: {e:?}"));
+                    log.log(
+                        LogLevel::Error,
+                        &format!("cannot publish JointTrajectory: {e:?}"),
+                    );
                 }
             }
         })
@@ -289,7 +300,10 @@ async fn serve(
         };
         let msg = outputs::diagnostics(&snapshot, &args.node_name, now_secs());
         if let Err(e) = diag_pub.publish(msg) {
-            log.log(LogLevel::Error, &format!("cannot publish diagnostics: {e:?}"));
+            log.log(
+                LogLevel::Error,
+                &format!("cannot publish diagnostics: {e:?}"),
+            );
         }
     };
 

@@ -1,0 +1,90 @@
+//! The production [`SegmentIdentifier`]: RIOC (or the bilevel baseline) from `crate::ioc`.
+
+use super::pipeline::{Identified, Reconstructed, SegmentIdentifier};
+use crate::arm::ArmConfig;
+use crate::ioc::{self, IocSettings, Observation};
+use crate::report::{Method, SegmentReport, SegmentStatus};
+use crate::segment::{PointingTarget, Segment};
+use std::collections::BTreeMap;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+/// Identifies segments with [`crate::ioc::identify`] on the arm of `config`.
+#[derive(Debug, Clone)]
+pub struct IocIdentifier {
+    config: ArmConfig,
+    settings: IocSettings,
+    bar_x: f64,
+    method: Method,
+}
+
+impl IocIdentifier {
+    pub fn new(config: ArmConfig, settings: IocSettings, bar_x: f64, method: Method) -> Self {
+        Self {
+            config,
+            settings,
+            bar_x,
+            method,
+        }
+    }
+
+    /// Where pointing movements end, for the segmenter: this arm's links and the bar.
+    pub fn target(&self) -> PointingTarget {
+        PointingTarget {
+            l1: self.config.arm.l1,
+            l2: self.config.arm.l2,
+            bar_x: self.bar_x,
+        }
+    }
+}
+
+impl SegmentIdentifier for IocIdentifier {
+    fn method(&self) -> Method {
+        self.method
+    }
+
+    fn identify(&self, segment: &Segment) -> Identified {
+        let obs = Observation {
+            t: segment.t.clone(),
+            q: segment.q.clone(),
+        };
+        // `identify` reports failures as statuses; a panic would be a bug, and must not
+        // take the node or the replay down with it.
+        let run = catch_unwind(AssertUnwindSafe(|| {
+            ioc::identify(&self.config, &self.settings, &obs, self.bar_x, self.method)
+        }));
+        match run {
+            Ok(id) => Identified {
+                report: id.report,
+                reconstruction: id.reconstruction.map(|r| Reconstructed {
+                    t: r.t,
+                    q: r.q,
+                    dq: r.dq,
+                }),
+            },
+            Err(panic) => {
+                let what = panic
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "unknown panic".to_string());
+                Identified {
+                    report: SegmentReport {
+                        id: segment.id,
+                        start: segment.start,
+                        end: segment.end,
+                        status: SegmentStatus::Failed,
+                        reason: format!("identification crashed: {what}"),
+                        weights: BTreeMap::new(),
+                        weight_std: BTreeMap::new(),
+                        rmse_deg: None,
+                        solve_time_s: 0.0,
+                        doc_solves: 0,
+                        method: self.method,
+                        singular_values: Vec::new(),
+                    },
+                    reconstruction: None,
+                }
+            }
+        }
+    }
+}
