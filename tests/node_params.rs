@@ -53,7 +53,10 @@ fn overrides_apply_after_files_in_order() {
     assert_eq!(a.params.bar_x, 0.65);
     assert_eq!(a.params.queue_capacity, 3);
     assert_eq!(a.params.segmenter.onset_speed, 0.5);
-    assert_eq!(a.params.segmenter.joint_names, ["j1".to_string(), "j2".to_string()]);
+    assert_eq!(
+        a.params.segmenter.joint_names,
+        ["j1".to_string(), "j2".to_string()]
+    );
     assert_eq!(a.params.method, rioc::report::Method::Bilevel);
     assert_eq!(
         a.params.segmenter.offset_speed,
@@ -73,7 +76,10 @@ fn remapping_node_name_and_namespace() {
     assert_eq!(a.fully_qualified_name(), "/lab/ident");
     assert_eq!(a.topic("/joint_states").unwrap(), "/arm/joint_states");
     assert_eq!(a.topic("~/cost_weights").unwrap(), "/lab/weights");
-    assert_eq!(a.topic("~/reconstruction").unwrap(), "/lab/ident/reconstruction");
+    assert_eq!(
+        a.topic("~/reconstruction").unwrap(),
+        "/lab/ident/reconstruction"
+    );
     // A rule for another node does not apply.
     assert_eq!(a.topic("/diagnostics").unwrap(), "/diagnostics");
     assert_eq!(a.log_level, LogLevel::Warn);
@@ -86,7 +92,13 @@ fn remapping_node_name_and_namespace() {
         "--ros-args -r __node:=ident -r __ns:=lab --params-file {}",
         f.display()
     );
-    assert_eq!(parse_ros_args(&args(&line), None, None).unwrap().params.bar_x, 0.4);
+    assert_eq!(
+        parse_ros_args(&args(&line), None, None)
+            .unwrap()
+            .params
+            .bar_x,
+        0.4
+    );
 }
 
 fn err(line: &str, domain: Option<&str>) -> String {
