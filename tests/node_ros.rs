@@ -1,0 +1,136 @@
+//! Integration with real ROS 2 Jazzy (rclpy from PyPI), each test inside its own network
+//! namespace with only loopback (launch-scripts/netns-run).
+//!
+//! Needs the Python of `RIOC_PYTHON` (default `.venv/bin/python`) with the packages of
+//! tests/ros/requirements.txt; rioc_msgs is built for it by tests/ros/build_msgs.sh when
+//! build/ros/env.sh is missing.
+
+mod node_support;
+
+use node_support::*;
+use std::path::PathBuf;
+use std::process::Command;
+use std::sync::OnceLock;
+
+fn python() -> PathBuf {
+    let p = std::env::var_os("RIOC_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| repo().join(".venv/bin/python"));
+    assert!(
+        p.exists(),
+        "no Python at {} for the rclpy tests: create the venv (.ci/run does) or set RIOC_PYTHON",
+        p.display()
+    );
+    p
+}
+
+/// build/ros/env.sh, building rioc_msgs first if needed (once per test binary).
+fn ros_env() -> PathBuf {
+    static ENV: OnceLock<Result<PathBuf, String>> = OnceLock::new();
+    ENV.get_or_init(|| {
+        let env = repo().join("build/ros/env.sh");
+        if !env.exists() {
+            let out = Command::new(repo().join("tests/ros/build_msgs.sh"))
+                .env("RIOC_PYTHON", python())
+                .output()
+                .map_err(|e| format!("running build_msgs.sh: {e}"))?;
+            if !out.status.success() {
+                return Err(format!(
+                    "build_msgs.sh failed:\n{}\n{}",
+                    String::from_utf8_lossy(&out.stdout),
+                    String::from_utf8_lossy(&out.stderr)
+                ));
+            }
+        }
+        Ok(env)
+    })
+    .clone()
+    .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Runs `python SCRIPT ARGS` inside a fresh network namespace with the ROS environment.
+fn run_in_netns(script: &str, args: &[String]) -> (bool, String) {
+    let env = ros_env();
+    let mut cmdline = format!(
+        ". '{}' && exec '{}' '{}'",
+        env.display(),
+        python().display(),
+        repo().join(script).display()
+    );
+    for a in args {
+        cmdline.push_str(&format!(" '{a}'"));
+    }
+    let out = Command::new(repo().join("launch-scripts/netns-run"))
+        .arg("sh")
+        .arg("-c")
+        .arg(&cmdline)
+        .current_dir(repo())
+        .env_remove("ROS_DOMAIN_ID")
+        .output()
+        .expect("run netns-run");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    (out.status.success(), text)
+}
+
+#[test]
+fn rclpy_stream_gives_one_cost_weights_per_movement_and_bad_messages_are_survived() {
+    let dir = scratch("ros_node");
+    let s = session(
+        &config(),
+        &[[-1.4, 0.2], [-1.5, 0.5], [-1.3, 0.3]],
+        1_700_000_000.0,
+    );
+    let bag_path = dir.join("rec.mcap");
+    write_bag(&bag_path, &s);
+    let movements: Vec<&str> = s
+        .movements
+        .iter()
+        .map(|m| if m.2 { "1" } else { "0" })
+        .collect();
+    let (ok, text) = run_in_netns(
+        "tests/ros/node_scenario.py",
+        &[
+            "--rioc".into(),
+            env!("CARGO_BIN_EXE_rioc").into(),
+            "--bag".into(),
+            bag_path.display().to_string(),
+            "--movements".into(),
+            movements.join(","),
+            "--log".into(),
+            dir.join("node.log").display().to_string(),
+        ],
+    );
+    println!("{text}");
+    assert!(ok, "rclpy scenario failed:\n{text}");
+    assert!(text.contains("0 failed"), "{text}");
+}
+
+#[test]
+fn rioc_play_publishes_a_bag_to_rclpy_at_its_timing() {
+    let dir = scratch("ros_play");
+    let s = session(&config(), &[[-1.4, 0.2]], 50.0);
+    let bag_path = dir.join("rec.mcap");
+    write_bag(&bag_path, &s);
+    let duration = s.t[s.t.len() - 1] - s.t[0];
+    let (ok, text) = run_in_netns(
+        "tests/ros/play_check.py",
+        &[
+            "--rioc".into(),
+            env!("CARGO_BIN_EXE_rioc").into(),
+            "--bag".into(),
+            bag_path.display().to_string(),
+            "--count".into(),
+            s.t.len().to_string(),
+            "--duration".into(),
+            duration.to_string(),
+            "--rate".into(),
+            "4".into(),
+        ],
+    );
+    println!("{text}");
+    assert!(ok, "rioc play check failed:\n{text}");
+}

@@ -1,0 +1,241 @@
+"""rclpy (ROS 2 Jazzy) against `rioc node`, run inside a network namespace.
+
+    python tests/ros/node_scenario.py --rioc BIN --bag BAG --movements 1,0,1,0 [--rate 2]
+
+Starts the node, publishes bad JointStates (NaN, lengths that disagree with the names,
+unknown joints, time going backwards, a burst of 1000 messages at once), then streams
+the recording BAG (/joint_states) live, first half with a reliable publisher, second half
+best effort. Checks: one rioc_msgs/CostWeights per movement (MOVEMENTS: 1 = ends on the
+bar, 0 = not), a JointTrajectory per identified one, diagnostics with the counters and the
+drops, rosout lines saying why messages were dropped, and a clean exit on Ctrl-C.
+Prints one line per check and "N passed, M failed"; exits 1 if any failed.
+"""
+
+import argparse
+import math
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import Log
+from rioc_msgs.msg import CostWeights
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+from mcap_ros2.reader import read_ros2_messages
+
+RESULTS = []
+
+
+def check(name, ok, detail=""):
+    RESULTS.append(bool(ok))
+    print(f"{'ok  ' if ok else 'FAIL'} {name}{': ' + detail if detail else ''}", flush=True)
+
+
+def stamp(t):
+    sec = math.floor(t)
+    return Time(sec=int(sec), nanosec=int(round((t - sec) * 1e9)) % 1_000_000_000)
+
+
+def joint_state(t, names, pos):
+    m = JointState()
+    m.header.stamp = stamp(t)
+    m.name = list(names)
+    m.position = [float(p) for p in pos]
+    return m
+
+
+def from_recording(d):
+    """A sensor_msgs/JointState from a message decoded by mcap_ros2."""
+    m = JointState()
+    m.header.stamp = Time(sec=d.header.stamp.sec, nanosec=d.header.stamp.nanosec)
+    m.header.frame_id = d.header.frame_id
+    m.name = list(d.name)
+    m.position = [float(v) for v in d.position]
+    m.velocity = [float(v) for v in d.velocity]
+    m.effort = [float(v) for v in d.effort]
+    return m
+
+
+def wait_for(pred, timeout, step=0.05):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if pred():
+            return True
+        time.sleep(step)
+    return pred()
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--rioc", required=True)
+    ap.add_argument("--bag", required=True)
+    ap.add_argument("--movements", required=True)
+    ap.add_argument("--rate", type=float, default=2.0)
+    ap.add_argument("--log", default="node.log")
+    a = ap.parse_args()
+    expected = [m == "1" for m in a.movements.split(",")]
+
+    recording = [(m.log_time_ns, from_recording(m.ros_msg))
+                 for m in read_ros2_messages(a.bag, ["/joint_states"])]
+    check("recording read", len(recording) > 100, f"{len(recording)} messages")
+
+    log = open(a.log, "w")
+    node_proc = subprocess.Popen(
+        [a.rioc, "node", "--ros-args", "--params-file", "config/node.yaml",
+         "-p", "diagnostics_period_s:=0.5"],
+        stdout=log, stderr=subprocess.STDOUT)
+
+    rclpy.init()
+    node = rclpy.create_node("rioc_scenario")
+    got = {"cw": [], "traj": [], "diag": [], "rosout": []}
+    lock = threading.Lock()
+
+    def keep(key):
+        def cb(msg):
+            with lock:
+                got[key].append(msg)
+        return cb
+
+    latched = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    best_effort = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
+    node.create_subscription(CostWeights, "/rioc/cost_weights", keep("cw"), latched)
+    node.create_subscription(JointTrajectory, "/rioc/reconstruction", keep("traj"), reliable)
+    node.create_subscription(DiagnosticArray, "/diagnostics", keep("diag"), reliable)
+    node.create_subscription(Log, "/rosout", keep("rosout"), reliable)
+    pub_rel = node.create_publisher(JointState, "/joint_states", reliable)
+    pub_be = node.create_publisher(JointState, "/joint_states", best_effort)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+
+    try:
+        matched = wait_for(lambda: pub_rel.get_subscription_count() > 0
+                           and pub_be.get_subscription_count() > 0, 30)
+        check("node subscribes to /joint_states (reliable and best-effort publishers)", matched)
+        check("node is running", node_proc.poll() is None)
+        time.sleep(0.5)
+
+        # Bad messages, stamped before the recording.
+        t0 = recording[0][1].header.stamp.sec + recording[0][1].header.stamp.nanosec * 1e-9
+        names = ["shoulder", "elbow"]
+        q0 = list(recording[0][1].position)
+        q0 = [q0[recording[0][1].name.index("shoulder")], q0[recording[0][1].name.index("elbow")]]
+        t = t0 - 3.0
+        for _ in range(5):
+            pub_rel.publish(joint_state(t, names, q0)); t += 0.01
+            pub_rel.publish(joint_state(t, names, [math.nan, q0[1]])); t += 0.01
+            pub_rel.publish(joint_state(t, names, [q0[0]])); t += 0.01
+            pub_rel.publish(joint_state(t, ["hip", "knee"], q0)); t += 0.01
+            pub_rel.publish(joint_state(t - 0.5, names, q0)); t += 0.01
+            time.sleep(0.02)
+        burst = [joint_state(t + k * 1e-4, names, q0) for k in range(1000)]
+        for m in burst:
+            pub_rel.publish(m)
+        time.sleep(1.0)
+        check("node survives bad messages and a burst of 1000", node_proc.poll() is None)
+
+        # The recording, live at `rate` times its speed.
+        start = time.monotonic()
+        first = recording[0][0]
+        half = len(recording) // 2
+        for k, (log_time, msg) in enumerate(recording):
+            due = (log_time - first) * 1e-9 / a.rate
+            left = due - (time.monotonic() - start)
+            if left > 0:
+                time.sleep(left)
+            (pub_rel if k < half else pub_be).publish(msg)
+        check("recording streamed", True, f"{len(recording)} messages in "
+              f"{time.monotonic() - start:.1f} s")
+
+        # Results: one CostWeights per movement, within a minute.
+        wait_for(lambda: len(got["cw"]) >= len(expected), 60)
+        time.sleep(1.0)
+        with lock:
+            cws = sorted(got["cw"], key=lambda m: m.segment_id)
+        check("one CostWeights per movement", len(cws) == len(expected),
+              f"{len(cws)} for {len(expected)} movements")
+        for m, to_bar in zip(cws, expected):
+            desc = (f"segment {m.segment_id} status {m.status} reason '{m.reason}' "
+                    f"weights {[round(w, 3) for w in m.weights]}")
+            if to_bar:
+                ok = (m.status in (CostWeights.STATUS_CONVERGED, CostWeights.STATUS_MAX_ITERATIONS)
+                      and len(m.weights) == 7 and abs(sum(m.weights) - 1.0) < 1e-6
+                      and len(m.cost_names) == 7 and m.method == "rioc"
+                      and m.rmse_deg < 2.0)
+            else:
+                ok = m.status == CostWeights.STATUS_REJECTED and "from the bar" in m.reason
+            check(f"CostWeights {m.segment_id} ({'pointing' if to_bar else 'return'})", ok, desc)
+        ids = [m.segment_id for m in cws]
+        check("segment ids distinct", len(set(ids)) == len(ids), str(ids))
+        identified = sum(1 for m in cws if m.status in (0, 1))
+        with lock:
+            trajs = list(got["traj"])
+        check("a JointTrajectory per identified movement", len(trajs) == identified,
+              f"{len(trajs)} trajectories, {identified} identified")
+        check("trajectories name the joints",
+              all(list(tr.joint_names) == ["shoulder", "elbow"] and len(tr.points) > 10
+                  for tr in trajs))
+
+        with lock:
+            diags = list(got["diag"])
+        values = {}
+        if diags:
+            values = {kv.key: kv.value for kv in diags[-1].status[0].values}
+        check("diagnostics published", len(diags) > 0 and
+              diags[-1].status[0].name == "rioc: identification", f"{len(diags)} messages")
+        for key in ["queue_length", "segments_seen", "identified", "rejected", "failed",
+                    "last_solve_time_s"]:
+            check(f"diagnostics has {key}", key in values, values.get(key, "missing"))
+        check("diagnostics count segments", values.get("segments_seen") == str(len(expected)),
+              values.get("segments_seen", "missing"))
+        for key in ["dropped_non_finite", "dropped_length_mismatch", "dropped_missing_joint",
+                    "dropped_time_not_increasing"]:
+            check(f"diagnostics count {key}", int(values.get(key, "0")) > 0, values.get(key))
+
+        with lock:
+            logs = [l.msg for l in got["rosout"] if l.name == "rioc"]
+        for needle in ["is NaN", "position values for 2 joint names",
+                       "joint 'shoulder' is missing (message has: hip, knee)",
+                       "is not after the previous sample's"]:
+            check(f"rosout says why: {needle}", any(needle in l for l in logs))
+        check("rosout reports segments", any(l.startswith("segment ") for l in logs))
+    finally:
+        if node_proc.poll() is None:
+            node_proc.send_signal(signal.SIGINT)
+        try:
+            code = node_proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            node_proc.kill()
+            code = "killed after 30 s"
+        executor.shutdown()
+        spinner.join(timeout=10)
+        node.destroy_node()
+        rclpy.shutdown()
+        log.close()
+    text = open(a.log).read()
+    check("node exits cleanly on Ctrl-C", code == 0, f"exit {code}")
+    check("node prints its final counts", "done:" in text)
+    passed = sum(RESULTS)
+    failed = len(RESULTS) - passed
+    print(f"scenario: {passed} passed, {failed} failed", flush=True)
+    if failed:
+        print("---- node log ----")
+        print(text[-6000:])
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
