@@ -15,6 +15,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Solve one arm pointing DOC and print the optimal movement as JSON.
+    Doc(rioc::cli::doc::DocArgs),
     /// Run the ROS 2 node: joint states in, identified cost weights out.
     Node(rioc::node::cli::NodeArgs),
     /// Replay a recorded bag through the node's pipeline, without ROS.
@@ -26,6 +28,7 @@ enum Command {
 fn main() {
     let cli = Cli::parse();
     let result = match &cli.command {
+        Command::Doc(args) => rioc::cli::doc::run(args),
         Command::Node(args) => rioc::node::cli::run_node(args),
         Command::Replay(args) => rioc::node::cli::run_replay(args),
         Command::Play(args) => rioc::node::cli::run_play(args),
