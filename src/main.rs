@@ -17,6 +17,13 @@ struct Cli {
 enum Command {
     /// Solve one arm pointing DOC and print the optimal movement as JSON.
     Doc(rioc::cli::doc::DocArgs),
+    /// Identify the cost weights of one observed movement (CSV t,shoulder,elbow).
+    Identify(rioc::cli::identify::IdentifyArgs),
+    /// Write a synthetic observed movement (DOC optimum at given weights, optional noise).
+    Synth(rioc::cli::synth::SynthArgs),
+    /// Benchmarks: `bench doc` (IPM vs IPOPT), `bench ioc` (RIOC vs bilevel).
+    #[command(subcommand)]
+    Bench(rioc::cli::bench::BenchCommand),
     /// Run the ROS 2 node: joint states in, identified cost weights out.
     Node(rioc::node::cli::NodeArgs),
     /// Replay a recorded bag through the node's pipeline, without ROS.
@@ -29,6 +36,9 @@ fn main() {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Doc(args) => rioc::cli::doc::run(args),
+        Command::Identify(args) => rioc::cli::identify::run(args),
+        Command::Synth(args) => rioc::cli::synth::run(args),
+        Command::Bench(command) => rioc::cli::bench::run_command(command),
         Command::Node(args) => rioc::node::cli::run_node(args),
         Command::Replay(args) => rioc::node::cli::run_replay(args),
         Command::Play(args) => rioc::node::cli::run_play(args),

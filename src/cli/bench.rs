@@ -18,8 +18,18 @@ use std::path::PathBuf;
 /// Benchmarks of `rioc bench`.
 #[derive(Debug, Clone, clap::Subcommand)]
 pub enum BenchCommand {
+    /// One DOC solve at N = 25..400, our IPM vs CasADi/IPOPT in the same run.
+    Doc(crate::bench::doc::DocBenchArgs),
     /// RIOC vs bilevel identification on five synthetic movements (P1-P5).
     Ioc(IocBenchArgs),
+}
+
+/// Runs one `rioc bench` subcommand.
+pub fn run_command(command: &BenchCommand) -> anyhow::Result<()> {
+    match command {
+        BenchCommand::Doc(args) => crate::bench::doc::run(args),
+        BenchCommand::Ioc(args) => run(args),
+    }
 }
 
 /// Options of `rioc bench ioc`.
