@@ -15,6 +15,7 @@
 
 pub mod arm;
 pub mod bag;
+pub mod cli;
 pub mod ioc;
 pub mod ipm;
 pub mod kkt;

@@ -8,7 +8,8 @@
 use super::identify::{figure, write_report};
 use super::{load_config, parse_nonnegative, parse_positive, DEFAULT_CONFIG};
 use crate::arm::{DocSpec, NUM_COSTS};
-use crate::ioc::{self, synth, Identification, IocSettings};
+use crate::ioc::bilevel::{self, Optimizer};
+use crate::ioc::{self, synth, DocEvaluator, Identification, IocSettings};
 use crate::plot;
 use crate::report::{Method, Report};
 use anyhow::Context;
@@ -43,12 +44,38 @@ pub struct IocBenchArgs {
     /// Only run RIOC (skip the slow baseline).
     #[arg(long)]
     pub no_bilevel: bool,
+    /// Derivative-free optimiser of the bilevel baseline.
+    #[arg(long, value_enum, default_value_t = OptimizerArg::Powell)]
+    pub optimizer: OptimizerArg,
+    /// DOC-solve budget of each identification (both methods): large, so that the bilevel
+    /// baseline stops on its own convergence test rather than on the budget.
+    #[arg(long, default_value_t = 20_000)]
+    pub max_doc_solves: usize,
+    /// Wall-time budget of each identification (both methods), seconds.
+    #[arg(long, default_value_t = 300.0, value_parser = parse_positive)]
+    pub max_wall_time_s: f64,
     /// Write the per-movement results as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
     /// Write each identification's report (`P1_rioc.json`, ...) and figure (`.svg`) here.
     #[arg(long)]
     pub out_dir: Option<PathBuf>,
+}
+
+/// The bilevel optimiser on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum OptimizerArg {
+    Powell,
+    Cobyla,
+}
+
+impl From<OptimizerArg> for Optimizer {
+    fn from(o: OptimizerArg) -> Optimizer {
+        match o {
+            OptimizerArg::Powell => Optimizer::Powell,
+            OptimizerArg::Cobyla => Optimizer::Cobyla,
+        }
+    }
 }
 
 /// One benchmark movement.
@@ -148,21 +175,32 @@ pub struct CaseResult {
 pub fn run(args: &IocBenchArgs) -> anyhow::Result<()> {
     let (cfg, mut settings) = load_config(&args.config)?;
     settings.nodes = args.nodes;
-    settings.validate().context("--nodes")?;
+    settings.max_doc_solves = args.max_doc_solves;
+    settings.max_wall_time_s = args.max_wall_time_s;
+    settings
+        .validate()
+        .context("--nodes / --max-doc-solves / --max-wall-time-s")?;
     if let Some(dir) = &args.out_dir {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
     let mut results = Vec::new();
     for (k, case) in CASES.iter().enumerate() {
-        let result = run_case(&cfg, &settings, case, args, args.seed.wrapping_add(k as u64))
-            .with_context(|| format!("movement {}", case.name))?;
+        let result = run_case(
+            &cfg,
+            &settings,
+            case,
+            args,
+            args.seed.wrapping_add(k as u64),
+        )
+        .with_context(|| format!("movement {}", case.name))?;
         eprintln!("{}", row(&result));
         results.push(result);
     }
     println!("{}", table(&results, args));
     if let Some(path) = &args.json {
         let json = serde_json::to_string_pretty(&results).context("cannot serialise results")?;
-        std::fs::write(path, json + "\n").with_context(|| format!("cannot write {}", path.display()))?;
+        std::fs::write(path, json + "\n")
+            .with_context(|| format!("cannot write {}", path.display()))?;
     }
     Ok(())
 }
@@ -182,14 +220,24 @@ fn run_case(
         weights: case.weights,
         final_rest: true,
     };
-    let obs = synth::observation(cfg, &spec, &settings.ipm, args.rate, args.noise_deg.to_radians(), seed)?;
+    let obs = synth::observation(
+        cfg,
+        &spec,
+        &settings.ipm,
+        args.rate,
+        args.noise_deg.to_radians(),
+        seed,
+    )?;
     let mut methods = vec![Method::Rioc];
     if !args.no_bilevel {
         methods.push(Method::Bilevel);
     }
     let mut out = Vec::new();
     for method in methods {
-        let id = ioc::identify(cfg, settings, &obs, BAR_X, method);
+        let id = match method {
+            Method::Rioc => ioc::identify(cfg, settings, &obs, BAR_X, method),
+            Method::Bilevel => bilevel_identify(cfg, settings, &obs, args.optimizer.into())?,
+        };
         if let Some(dir) = &args.out_dir {
             let stem = format!("{}_{}", case.name, method.as_str());
             let report = Report {
@@ -209,6 +257,21 @@ fn run_case(
         rioc: out.next().context("no RIOC result")?,
         bilevel: out.next(),
     })
+}
+
+/// `identify` with a chosen bilevel optimiser (the same evaluator set-up and summary).
+fn bilevel_identify(
+    cfg: &crate::arm::ArmConfig,
+    settings: &IocSettings,
+    obs: &ioc::Observation,
+    optimizer: Optimizer,
+) -> anyhow::Result<Identification> {
+    let mut evaluator = DocEvaluator::from_observation(cfg, settings, obs, BAR_X)?;
+    let outer = bilevel::run_with(&mut evaluator, settings, optimizer);
+    let mut id = ioc::summarize(&mut evaluator, &outer, Method::Bilevel);
+    id.report.start = obs.t.first().copied().unwrap_or(0.0);
+    id.report.end = obs.t.last().copied().unwrap_or(0.0);
+    Ok(id)
 }
 
 fn opt(v: Option<f64>, digits: usize) -> String {
@@ -231,7 +294,9 @@ fn row(r: &CaseResult) -> String {
         "{:<4} {} | {} | {:>7}",
         r.case.name,
         m(&r.rioc),
-        r.bilevel.as_ref().map_or_else(|| format!("{:<49}", "(skipped)"), m),
+        r.bilevel
+            .as_ref()
+            .map_or_else(|| format!("{:<49}", "(skipped)"), m),
         opt(ratio, 1)
     )
 }
@@ -239,11 +304,21 @@ fn row(r: &CaseResult) -> String {
 /// The result table with totals and the targets (RIOC >= 20x faster, < 0.2 s per movement).
 pub fn table(results: &[CaseResult], args: &IocBenchArgs) -> String {
     let mut s = format!(
-        "rioc bench ioc: N = {}, bar at {BAR_X} m, noise {} deg (seed {}), {} Hz\n",
-        args.nodes, args.noise_deg, args.seed, args.rate
+        "rioc bench ioc: N = {}, bar at {BAR_X} m, noise {} deg (seed {}), {} Hz, bilevel = {}\n",
+        args.nodes,
+        args.noise_deg,
+        args.seed,
+        args.rate,
+        Optimizer::from(args.optimizer).name()
     );
-    let head = format!("{:>9} {:>6} {:>8} {:>8} {:<14}", "time_s", "docs", "rmse_deg", "|dw|_1", "status");
-    s.push_str(&format!("{:<4} {:<49} | {:<49} | {:>7}\n", "", "RIOC", "bilevel", ""));
+    let head = format!(
+        "{:>9} {:>6} {:>8} {:>8} {:<14}",
+        "time_s", "docs", "rmse_deg", "|dw|_1", "status"
+    );
+    s.push_str(&format!(
+        "{:<4} {:<49} | {:<49} | {:>7}\n",
+        "", "RIOC", "bilevel", ""
+    ));
     s.push_str(&format!("{:<4} {head} | {head} | {:>7}\n", "move", "ratio"));
     for r in results {
         s.push_str(&row(r));
@@ -258,7 +333,10 @@ pub fn table(results: &[CaseResult], args: &IocBenchArgs) -> String {
         rioc_max,
         if rioc_max < 0.2 { "met" } else { "NOT met" }
     ));
-    let bilevel: Vec<f64> = results.iter().filter_map(|r| r.bilevel.as_ref().map(|b| b.time_s)).collect();
+    let bilevel: Vec<f64> = results
+        .iter()
+        .filter_map(|r| r.bilevel.as_ref().map(|b| b.time_s))
+        .collect();
     if bilevel.len() == results.len() && !results.is_empty() {
         let total: f64 = bilevel.iter().sum();
         let ratio = total / rioc_total;

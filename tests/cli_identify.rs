@@ -1,0 +1,406 @@
+//! The `rioc identify` and `rioc synth` commands, run as the built binary on good and bad
+//! input: good runs produce the report schema (and a figure), bad ones fail with a message
+//! that names the problem, never with a panic.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_rioc");
+
+fn config() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("config/arm.yaml")
+}
+
+/// A fresh scratch directory per test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("rioc-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("create scratch dir");
+    dir
+}
+
+fn rioc(args: &[&str]) -> Output {
+    Command::new(BIN).args(args).output().expect("run rioc")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Runs and expects failure with every `needles` in stderr (and no panic).
+fn expect_error(args: &[&str], needles: &[&str]) {
+    let o = rioc(args);
+    let err = stderr(&o);
+    assert!(
+        !o.status.success(),
+        "expected failure for {args:?}, stderr: {err}"
+    );
+    assert!(!err.contains("panicked"), "panic for {args:?}: {err}");
+    for n in needles {
+        assert!(err.contains(n), "stderr for {args:?} lacks `{n}`:\n{err}");
+    }
+}
+
+fn synth(dir: &Path, extra: &[&str]) -> PathBuf {
+    let out = dir.join("obs.csv");
+    let cfg = config();
+    let mut args = vec![
+        "synth",
+        "--config",
+        cfg.to_str().expect("utf-8 path"),
+        "--q-init",
+        "-1.2,0.5",
+        "--bar-x",
+        "0.55",
+        "--duration",
+        "1.0",
+        "--weights",
+        "0.1,0.2,0.1,0.1,0.2,0.2,0.1",
+        "--nodes",
+        "30",
+        "--rate",
+        "50",
+        "--out",
+        out.to_str().expect("utf-8 path"),
+    ];
+    args.extend_from_slice(extra);
+    let o = rioc(&args);
+    assert!(o.status.success(), "synth failed: {}", stderr(&o));
+    out
+}
+
+fn check_report(path: &Path, method: &str) -> rioc::report::Report {
+    let text = std::fs::read_to_string(path).expect("report written");
+    let json: serde_json::Value = serde_json::from_str(&text).expect("report is JSON");
+    let seg = &json["segments"][0];
+    for key in [
+        "id",
+        "start",
+        "end",
+        "status",
+        "weights",
+        "weight_std",
+        "rmse_deg",
+        "solve_time_s",
+        "doc_solves",
+        "method",
+        "singular_values",
+    ] {
+        assert!(seg.get(key).is_some(), "segment lacks `{key}`: {seg}");
+    }
+    assert_eq!(json["segments"].as_array().map(Vec::len), Some(1));
+    assert_eq!(seg["method"], method);
+    assert_eq!(seg["start"].as_f64(), Some(0.0));
+    assert!(
+        (seg["end"].as_f64().unwrap_or(0.0) - 1.0).abs() < 1e-12,
+        "{seg}"
+    );
+    let report: rioc::report::Report = serde_json::from_str(&text).expect("report schema");
+    let s = &report.segments[0];
+    assert_eq!(s.weights.len(), 7);
+    let names: Vec<&str> = rioc::arm::CostTerm::ALL.iter().map(|k| k.name()).collect();
+    assert!(
+        s.weights.keys().all(|k| names.contains(&k.as_str())),
+        "{:?}",
+        s.weights
+    );
+    assert!((s.weights.values().sum::<f64>() - 1.0).abs() < 1e-9);
+    assert!(s.weights.values().all(|&w| w >= 0.0));
+    assert!(s.doc_solves >= 1);
+    assert!(s.rmse_deg.is_some_and(|r| r.is_finite()));
+    report
+}
+
+#[test]
+fn synth_then_identify_rioc_writes_report_and_plot() {
+    let dir = scratch("good");
+    let obs = synth(&dir, &["--noise-deg", "0.2", "--seed", "3"]);
+    let text = std::fs::read_to_string(&obs).expect("csv");
+    assert!(text.starts_with("t,shoulder,elbow\n"), "{}", &text[..40]);
+    assert_eq!(text.lines().count(), 1 + 51, "1 s at 50 Hz: 51 samples");
+
+    let report = dir.join("report.json");
+    let fig = dir.join("fig.svg");
+    let cfg = config();
+    let o = rioc(&[
+        "identify",
+        "--config",
+        cfg.to_str().expect("utf-8"),
+        "--input",
+        obs.to_str().expect("utf-8"),
+        "--bar-x",
+        "0.55",
+        "--nodes",
+        "30",
+        "--out",
+        report.to_str().expect("utf-8"),
+        "--plot",
+        fig.to_str().expect("utf-8"),
+    ]);
+    assert!(o.status.success(), "identify failed: {}", stderr(&o));
+    let r = check_report(&report, "rioc");
+    let s = &r.segments[0];
+    assert!(!s.singular_values.is_empty());
+    assert_eq!(s.weight_std.len(), 7);
+    // 0.2 deg of noise: the reconstruction fits to about the noise level.
+    let rmse = s.rmse_deg.unwrap_or(f64::NAN);
+    assert!(rmse > 0.1 && rmse < 0.3, "rmse {rmse}");
+    let svg = std::fs::read_to_string(&fig).expect("figure written");
+    assert!(svg.starts_with("<svg") && svg.contains("joint_velocity") && svg.contains("elbow"));
+    // Without --out the report goes to standard output.
+    let o = rioc(&[
+        "identify",
+        "--config",
+        cfg.to_str().expect("utf-8"),
+        "--input",
+        obs.to_str().expect("utf-8"),
+        "--bar-x",
+        "0.55",
+        "--nodes",
+        "30",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout: rioc::report::Report = serde_json::from_slice(&o.stdout).expect("JSON on stdout");
+    assert_eq!(stdout.segments.len(), 1);
+}
+
+#[test]
+fn identify_bilevel_writes_the_same_schema() {
+    let dir = scratch("bilevel");
+    let obs = synth(&dir, &[]);
+    let report = dir.join("report.json");
+    let cfg = config();
+    let o = rioc(&[
+        "identify",
+        "--config",
+        cfg.to_str().expect("utf-8"),
+        "--input",
+        obs.to_str().expect("utf-8"),
+        "--bar-x",
+        "0.55",
+        "--nodes",
+        "30",
+        "--method",
+        "bilevel",
+        "--out",
+        report.to_str().expect("utf-8"),
+    ]);
+    assert!(o.status.success(), "identify failed: {}", stderr(&o));
+    let r = check_report(&report, "bilevel");
+    assert!(
+        r.segments[0].doc_solves > 20,
+        "derivative-free: many DOC solves"
+    );
+}
+
+#[test]
+fn bad_csv_files_are_named() {
+    let dir = scratch("badcsv");
+    let cfg = config();
+    let good =
+        "t,shoulder,elbow\n0,-1.2,0.5\n0.1,-1.1,0.6\n0.2,-1.0,0.7\n0.3,-0.9,0.8\n0.4,-0.8,0.9\n";
+    let cases: [(&str, String, &[&str]); 8] = [
+        (
+            "missing_col.csv",
+            good.replace("t,shoulder,elbow", "t,shoulder"),
+            &["no column `elbow`"],
+        ),
+        (
+            "no_header.csv",
+            good.replace("t,shoulder,elbow\n", ""),
+            &["missing header", "line 1"],
+        ),
+        (
+            "nan.csv",
+            good.replace("0.2,-1.0", "0.2,NaN"),
+            &["line 4, column `shoulder`", "not finite"],
+        ),
+        (
+            "time.csv",
+            good.replace("0.3,", "0.2,"),
+            &["line 5", "does not increase"],
+        ),
+        (
+            "few.csv",
+            "t,shoulder,elbow\n0,1,1\n1,1,1\n".to_string(),
+            &["only 2 samples"],
+        ),
+        (
+            "text.csv",
+            good.replace("0.7", "seven"),
+            &["line 4, column `elbow`", "`seven`"],
+        ),
+        (
+            "short_row.csv",
+            good.replace("0.1,-1.1,0.6", "0.1,-1.1"),
+            &["line 3", "found 2"],
+        ),
+        ("empty.csv", String::new(), &["empty"]),
+    ];
+    for (name, text, needles) in cases {
+        let path = dir.join(name);
+        std::fs::write(&path, text).expect("write csv");
+        let mut all = vec![name];
+        all.extend_from_slice(needles);
+        expect_error(
+            &[
+                "identify",
+                "--config",
+                cfg.to_str().expect("utf-8"),
+                "--input",
+                path.to_str().expect("utf-8"),
+                "--bar-x",
+                "0.55",
+            ],
+            &all,
+        );
+    }
+    let missing = dir.join("absent.csv");
+    expect_error(
+        &[
+            "identify",
+            "--config",
+            cfg.to_str().expect("utf-8"),
+            "--input",
+            missing.to_str().expect("utf-8"),
+            "--bar-x",
+            "0.55",
+        ],
+        &["absent.csv"],
+    );
+}
+
+#[test]
+fn bad_arguments_are_named() {
+    let dir = scratch("badargs");
+    let obs = dir.join("obs.csv");
+    std::fs::write(
+        &obs,
+        "t,shoulder,elbow\n0,-1.2,0.5\n0.1,-1.1,0.6\n0.2,-1.0,0.7\n0.3,-0.9,0.8\n0.4,-0.8,0.9\n",
+    )
+    .expect("write");
+    let cfg = config();
+    let cfg = cfg.to_str().expect("utf-8");
+    let input = obs.to_str().expect("utf-8");
+    let out = dir.join("o.csv");
+    let out = out.to_str().expect("utf-8");
+    expect_error(
+        &[
+            "identify", "--config", cfg, "--input", input, "--bar-x", "abc",
+        ],
+        &["--bar-x", "abc"],
+    );
+    expect_error(
+        &["identify", "--config", cfg, "--bar-x", "0.55"],
+        &["--input"],
+    );
+    expect_error(
+        &[
+            "identify", "--config", cfg, "--input", input, "--bar-x", "0.55", "--method", "newton",
+        ],
+        &["newton", "rioc", "bilevel"],
+    );
+    expect_error(
+        &[
+            "identify", "--config", cfg, "--input", input, "--bar-x", "0.55", "--nodes", "2",
+        ],
+        &["nodes"],
+    );
+    expect_error(
+        &[
+            "identify",
+            "--config",
+            "/nonexistent/arm.yaml",
+            "--input",
+            input,
+            "--bar-x",
+            "0.55",
+        ],
+        &["/nonexistent/arm.yaml"],
+    );
+    let base = [
+        "synth",
+        "--config",
+        cfg,
+        "--q-init",
+        "-1.2,0.5",
+        "--bar-x",
+        "0.55",
+        "--duration",
+        "1",
+        "--out",
+        out,
+    ];
+    let with = |extra: &[&'static str]| -> Vec<String> {
+        base.iter()
+            .map(|s| s.to_string())
+            .chain(extra.iter().map(|s| s.to_string()))
+            .collect()
+    };
+    let run = |args: Vec<String>, needles: &[&str]| {
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        expect_error(&refs, needles);
+    };
+    run(
+        with(&["--weights", "0.5,0.5"]),
+        &["--weights", "expected 7"],
+    );
+    run(
+        with(&["--weights", "0.2,0.2,0.2,0.2,0.2,0.2,0.2"]),
+        &["sum to 1", "1.4"],
+    );
+    run(
+        with(&["--weights", "-0.1,0.2,0.2,0.2,0.2,0.2,0.1"]),
+        &["joint_velocity", "negative"],
+    );
+    run(
+        with(&[
+            "--weights",
+            "0.1,0.2,0.1,0.1,0.2,0.2,0.1",
+            "--noise-deg",
+            "-1",
+        ]),
+        &["--noise-deg", ">= 0"],
+    );
+    run(
+        with(&["--weights", "0.1,0.2,0.1,0.1,0.2,0.2,0.1", "--rate", "0"]),
+        &["--rate", "> 0"],
+    );
+    expect_error(
+        &[
+            "synth",
+            "--config",
+            cfg,
+            "--q-init",
+            "-1.2",
+            "--bar-x",
+            "0.55",
+            "--duration",
+            "1",
+            "--weights",
+            "0.1,0.2,0.1,0.1,0.2,0.2,0.1",
+            "--out",
+            out,
+        ],
+        &["--q-init", "expected 2"],
+    );
+    // A start posture outside the joint limits is a DOC set-up error naming q_init.
+    expect_error(
+        &[
+            "synth",
+            "--config",
+            cfg,
+            "--q-init",
+            "-2.0,0.5",
+            "--bar-x",
+            "0.55",
+            "--duration",
+            "1",
+            "--weights",
+            "0.1,0.2,0.1,0.1,0.2,0.2,0.1",
+            "--out",
+            out,
+        ],
+        &["q_init"],
+    );
+}
