@@ -11,9 +11,14 @@ fn config() -> ArmConfig {
     ArmConfig::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("config/arm.yaml")).expect("config")
 }
 
+/// N = 25 on 100 Hz samples: the grid nodes are samples, so a noise-free movement is
+/// reproduced exactly by its own weights. The DOC-solve budget is large enough for the
+/// derivative-free baseline to stop on its own convergence test.
 fn settings() -> IocSettings {
     IocSettings {
-        nodes: 30,
+        nodes: 25,
+        max_doc_solves: 20_000,
+        max_wall_time_s: 300.0,
         ..IocSettings::default()
     }
 }

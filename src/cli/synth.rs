@@ -21,20 +21,20 @@ pub struct SynthArgs {
     #[arg(long, value_parser = parse_finite, allow_hyphen_values = true)]
     pub bar_x: f64,
     /// Movement duration (s).
-    #[arg(long, value_parser = parse_positive)]
+    #[arg(long, value_parser = parse_positive, allow_hyphen_values = true)]
     pub duration: f64,
     /// The seven cost weights `w1,...,w7` in the order joint_velocity, joint_acceleration,
     /// distance_to_bar, ee_velocity, ee_acceleration, torque, power; nonnegative, sum 1.
-    #[arg(long, value_name = "W1,...,W7", value_parser = parse_numbers::<NUM_COSTS>)]
+    #[arg(long, value_name = "W1,...,W7", value_parser = parse_numbers::<NUM_COSTS>, allow_hyphen_values = true)]
     pub weights: [f64; NUM_COSTS],
     /// DOC grid intervals N (default: the config's `ioc.nodes`, 50).
     #[arg(long)]
     pub nodes: Option<usize>,
     /// Sampling rate of the written movement (Hz).
-    #[arg(long, default_value_t = 100.0, value_parser = parse_positive)]
+    #[arg(long, default_value_t = 100.0, value_parser = parse_positive, allow_hyphen_values = true)]
     pub rate: f64,
     /// Standard deviation of the Gaussian noise added to every angle (degrees).
-    #[arg(long, default_value_t = 0.0, value_parser = parse_nonnegative)]
+    #[arg(long, default_value_t = 0.0, value_parser = parse_nonnegative, allow_hyphen_values = true)]
     pub noise_deg: f64,
     /// Seed of the noise.
     #[arg(long, default_value_t = 0)]
