@@ -244,7 +244,14 @@ fn run_case(
                 segments: vec![id.report.clone()],
             };
             write_report(&dir.join(format!("{stem}.json")), &report)?;
-            let title = format!("{} ({}, bench ioc)", case.name, method.as_str());
+            let title = format!(
+                "{} ({}, {:.3} s, {} DOC solves, RMSE {} deg)",
+                case.name,
+                method.as_str(),
+                id.report.solve_time_s,
+                id.report.doc_solves,
+                opt(id.report.rmse_deg, 3)
+            );
             let fig = figure(title, &obs, &id, Some(&case.weights));
             plot::write_svg(&dir.join(format!("{stem}.svg")), &fig)?;
         }

@@ -67,11 +67,12 @@ pub fn run(args: &IdentifyArgs) -> anyhow::Result<()> {
     let report = Report {
         segments: vec![id.report.clone()],
     };
-    let json = serde_json::to_string_pretty(&report).context("cannot serialise the report")?;
     match &args.out {
-        Some(path) => std::fs::write(path, json + "\n")
-            .with_context(|| format!("cannot write report {}", path.display()))?,
-        None => println!("{json}"),
+        Some(path) => write_report(path, &report)?,
+        None => println!(
+            "{}",
+            serde_json::to_string_pretty(&report).context("cannot serialise the report")?
+        ),
     }
     eprint!("{}", summary(&id));
     if let Some(path) = &args.plot {
@@ -91,9 +92,10 @@ pub fn run(args: &IdentifyArgs) -> anyhow::Result<()> {
 }
 
 fn status_text(id: &Identification) -> String {
+    let status = format!("{:?}", id.report.status).to_lowercase();
     match id.report.rmse_deg {
-        Some(rmse) => format!("{:?}, RMSE {rmse:.3} deg", id.report.status).to_lowercase(),
-        None => format!("{:?}", id.report.status).to_lowercase(),
+        Some(rmse) => format!("{status}, RMSE {rmse:.3} deg"),
+        None => status,
     }
 }
 

@@ -30,6 +30,8 @@ pub enum SynthError {
     },
     #[error("sampling rate must be finite and > 0 Hz, got {0}")]
     BadRate(f64),
+    #[error("movement duration must be finite and > 0 s, got {0}")]
+    BadDuration(f64),
     #[error("{duration} s at {rate} Hz would give more than {MAX_SAMPLES} samples")]
     TooManySamples { duration: f64, rate: f64 },
     #[error("noise standard deviation must be finite and >= 0, got {0} rad")]
@@ -95,12 +97,15 @@ pub fn interpolate(v: &[[f64; 2]], dt: f64, t: f64) -> [f64; 2] {
     [0, 1].map(|j| (1.0 - a) * v[i][j] + a * v[i + 1][j])
 }
 
-/// Samples a trajectory at `rate_hz` over its duration (times from 0).
-pub fn sample(traj: &Trajectory, rate_hz: f64) -> Result<Movement, SynthError> {
+/// Samples a trajectory of `duration` seconds (its grid step times its intervals; passed
+/// so that the last sample is at the movement's exact duration) at `rate_hz`, times from 0.
+pub fn sample(traj: &Trajectory, duration: f64, rate_hz: f64) -> Result<Movement, SynthError> {
     if !(rate_hz.is_finite() && rate_hz > 0.0) {
         return Err(SynthError::BadRate(rate_hz));
     }
-    let duration = traj.dt * (traj.q.len().saturating_sub(1)) as f64;
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(SynthError::BadDuration(duration));
+    }
     if duration * rate_hz > MAX_SAMPLES as f64 {
         return Err(SynthError::TooManySamples {
             duration,
@@ -130,7 +135,7 @@ pub fn movement(
         return Err(SynthError::BadRate(rate_hz));
     }
     let traj = solve(cfg, spec, ipm)?;
-    sample(&traj, rate_hz)
+    sample(&traj, spec.duration, rate_hz)
 }
 
 /// Adds independent Gaussian noise of standard deviation `std_rad` to every angle, from a

@@ -130,6 +130,8 @@ fn draw_angles(
         all.iter()
             .flat_map(|s| s.q.iter().flat_map(|q| q.iter().map(|v| v.to_degrees()))),
     );
+    // Headroom above the data for the legend.
+    let y1 = y1 + 0.3 * (y1 - y0);
     let mut chart = ChartBuilder::on(area)
         .caption(
             "Joint angles: observed (dots) vs reconstructed (lines)",
@@ -200,6 +202,11 @@ fn draw_weights(
         })
         .fold(0.0, f64::max);
     let x_max = (top * 1.15).clamp(0.05, 1.05);
+    let caption = if weights.iter().any(|w| w.truth.is_some()) {
+        "Weights (bars), +/- 1 std (whiskers), truth (diamonds)"
+    } else {
+        "Weights (bars), +/- 1 std (whiskers)"
+    };
     let n = weights.len();
     let names: Vec<String> = weights.iter().map(|w| w.name.clone()).collect();
     let label = move |v: &SegmentValue<usize>| match v {
@@ -218,7 +225,7 @@ fn draw_weights(
         .margin(14)
         .x_label_area_size(42)
         .y_label_area_size(130)
-        .build_cartesian_2d(0.0..x_max, (0..n).into_segmented())
+        .build_cartesian_2d(0.0..x_max, (0..n - 1).into_segmented())
         .map_err(draw_err)?;
     chart
         .configure_mesh()
