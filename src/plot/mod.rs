@@ -218,10 +218,7 @@ fn draw_weights(
         SegmentValue::Last => String::new(),
     };
     let mut chart = ChartBuilder::on(area)
-        .caption(
-            "Weights (bars), +/- 1 std (whiskers), truth (diamond)",
-            (FONT, 17),
-        )
+        .caption(caption, (FONT, 17))
         .margin(14)
         .x_label_area_size(42)
         .y_label_area_size(130)
