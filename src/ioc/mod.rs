@@ -24,6 +24,7 @@
 
 pub mod evaluator;
 pub mod inverse_kkt;
+pub mod null_space;
 pub mod resample;
 pub mod rioc;
 pub mod sensitivity;
@@ -31,8 +32,9 @@ pub mod simplex;
 pub mod uncertainty;
 
 pub use evaluator::DocEvaluator;
+pub use null_space::{null_space_jacobian, NullSpaceJacobian};
 pub use resample::resample;
-pub use sensitivity::{null_space_jacobian, NullSpaceJacobian, RiemannianJacobian, Sensitivity};
+pub use sensitivity::{RiemannianJacobian, Sensitivity};
 
 use crate::arm::{ArmConfig, CostTerm, DocError, NUM_COSTS};
 use crate::ipm::{IpmError, IpmSettings, SolveStatus};
