@@ -190,4 +190,9 @@ fn bad_input_gives_a_failed_report_not_a_panic() {
     let id = identify(&cfg, &bad, &good, 0.55, Method::Rioc);
     assert_eq!(id.report.status, SegmentStatus::Failed);
     assert!(id.report.reason.contains("nodes"), "{}", id.report.reason);
+    let id = identify(&cfg, &settings(), &good, 5.0, Method::Rioc);
+    assert_eq!(id.report.status, SegmentStatus::Failed);
+    assert!(id.report.reason.contains("bar_x"), "{}", id.report.reason);
+    assert_eq!((id.report.start, id.report.end), (0.0, 1.0));
+    assert!(id.reconstruction.is_none() && id.report.weights.is_empty());
 }

@@ -67,10 +67,13 @@ impl DocEvaluator {
                 q_obs.len()
             )));
         }
-        if !bar_x.is_finite() {
+        let reach = cfg.arm.l1 + cfg.arm.l2;
+        if !(bar_x.is_finite() && bar_x.abs() < reach) {
             return Err(IocError::BadSetting {
                 field: "bar_x",
-                reason: format!("must be finite, got {bar_x}"),
+                reason: format!(
+                    "{bar_x} m is not within the arm's reach (|bar_x| < l1 + l2 = {reach} m)"
+                ),
             });
         }
         let spec = DocSpec {

@@ -88,7 +88,9 @@ pub struct IocSettings {
     /// Barrier parameter of warm-started DOC solves (the previous solution is close).
     pub warm_start_mu: f64,
     /// The DOC solver (default: `IpmSettings` with `tol` 1e-10, so that the DOC optimum,
-    /// hence F and its Jacobian, are accurate well below the angles' noise).
+    /// hence F and its Jacobian, are accurate well below the angles' noise, and `max_iter`
+    /// 500: a cold DOC solve takes 10-60 iterations, one that needs more is hopeless and
+    /// should not eat the identification's time budget).
     pub ipm: IpmSettings,
 }
 
@@ -108,6 +110,7 @@ impl Default for IocSettings {
             warm_start_mu: 1e-6,
             ipm: IpmSettings {
                 tol: 1e-10,
+                max_iter: 500,
                 ..IpmSettings::default()
             },
         }

@@ -99,9 +99,16 @@ pub fn run(ev: &mut DocEvaluator, settings: &IocSettings) -> OuterResult {
             iterations,
         };
     };
-    if let Some(sol) = out.solution {
-        ev.set_last(out.gamma, sol);
-    }
+    let Some(sol) = out.solution else {
+        return OuterResult {
+            gamma: out.gamma,
+            objective: f64::INFINITY,
+            status: SegmentStatus::Failed,
+            reason: format!("no start gave a DOC solution: {}", notes.join("; ")),
+            iterations,
+        };
+    };
+    ev.set_last(out.gamma, sol);
     let mut reason = format!("best of {} start(s): {label}: {}", starts.len(), out.reason);
     for n in notes {
         reason.push_str("; ");
