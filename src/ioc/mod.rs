@@ -256,11 +256,7 @@ pub fn identify(
     let end = obs.t.last().copied().unwrap_or(0.0);
     let mut evaluator = match DocEvaluator::from_observation(cfg, settings, obs, bar_x) {
         Ok(ev) => ev,
-        Err(e) => {
-            let mut id = Identification::failed(method, start, end, e.to_string());
-            id.report.solve_time_s = 0.0;
-            return id;
-        }
+        Err(e) => return Identification::failed(method, start, end, e.to_string()),
     };
     let outer = match method {
         Method::Rioc => rioc::run(&mut evaluator, settings),
@@ -293,7 +289,8 @@ pub fn summarize(
     let at_gamma = evaluator.last_gamma() == Some(outer.gamma);
     let solved = at_gamma || (outer.objective.is_finite() && evaluator.solve(&outer.gamma).is_ok());
     if solved {
-        let w = weights_from_gamma(&outer.gamma);
+        // w_7 = 1 - sum gamma may round to -1e-17 on the simplex face.
+        let w = weights_from_gamma(&outer.gamma).map(|v| v.max(0.0));
         id.report.weights = named(&w);
         id.objective = evaluator.last_objective();
         let nodes = evaluator.q_obs().len();
