@@ -22,6 +22,8 @@
 //! to `settings.max_doc_solves`, `settings.max_wall_time_s` (measured by
 //! [`DocEvaluator::elapsed_s`]) and its iteration budget, and returns its best gamma.
 
+pub mod bilevel;
+pub mod csv;
 pub mod evaluator;
 pub mod inverse_kkt;
 pub mod null_space;
@@ -29,6 +31,7 @@ pub mod resample;
 pub mod rioc;
 pub mod sensitivity;
 pub mod simplex;
+pub mod synth;
 pub mod uncertainty;
 
 pub use evaluator::DocEvaluator;
@@ -260,13 +263,7 @@ pub fn identify(
     };
     let outer = match method {
         Method::Rioc => rioc::run(&mut evaluator, settings),
-        Method::Bilevel => OuterResult {
-            gamma: [1.0 / NUM_COSTS as f64; NUM_GAMMA],
-            objective: f64::INFINITY,
-            status: SegmentStatus::Failed,
-            reason: "the bilevel method is not available in this build".into(),
-            iterations: 0,
-        },
+        Method::Bilevel => bilevel::run(&mut evaluator, settings),
     };
     let mut id = summarize(&mut evaluator, &outer, method);
     id.report.start = start;

@@ -66,8 +66,10 @@ impl Workspace {
         self.load_bounds(problem)?;
         let (mu0, need_lambda) = self.initial_point(problem, warm)?;
         self.counters = Counters::default();
+        self.phi_cache = None;
         self.lin.factorizations = 0;
         self.lin.inertia_corrections = 0;
+        self.lin.solves = 0;
         self.lin.delta_w_last = 0.0;
         let cur = &mut self.cur;
         cur.f = problem.eval_objective(&cur.x);
@@ -135,7 +137,8 @@ impl Workspace {
             );
         }
         loop {
-            let e0 = self.kkt_errors(0.0, false);
+            self.update_jtl();
+            let (e0, e_mu) = self.kkt_errors_pair(mu);
             if self.converged(&e0) {
                 return out(SolveStatus::Solved, "", mu, iter);
             }
@@ -156,13 +159,14 @@ impl Workspace {
                 return out(SolveStatus::TimeLimit, "wall-time limit", mu, iter);
             }
             // Monotone barrier update, possibly several times in one iteration.
-            while mu > mu_floor
-                && (force_mu || self.kkt_errors(mu, true).scaled <= st.kappa_eps * mu)
-            {
+            let mut e_mu_scaled = e_mu.scaled;
+            while mu > mu_floor && (force_mu || e_mu_scaled <= st.kappa_eps * mu) {
                 mu = mu_floor.max((st.kappa_mu * mu).min(mu.powf(st.theta_mu)));
                 tau = st.tau_min.max(1.0 - mu);
                 self.filter.clear();
+                self.phi_cache = None;
                 force_mu = false;
+                e_mu_scaled = self.kkt_errors(mu, true).scaled;
             }
             force_mu = false;
             problem.eval_hessian(&self.cur.x, 1.0, &self.cur.lambda, &mut self.hess);
@@ -237,6 +241,15 @@ impl Workspace {
                         iter,
                     );
                 }
+                if e0.primal <= 0.01 * st.tol {
+                    // Restoration cannot help at a feasible point (as IPOPT).
+                    return out(
+                        SolveStatus::NumericalFailure,
+                        "line search failed at a feasible point",
+                        mu,
+                        iter,
+                    );
+                }
                 match self.restoration(problem, mu, &mut iter, start) {
                     RestorationOutcome::Success => {}
                     RestorationOutcome::Infeasible => {
@@ -290,6 +303,7 @@ impl Workspace {
     /// Builds the [`Solution`] from `cur`; x is projected onto the original bounds (it
     /// can lie outside them only by the bound relaxation).
     fn finish(&mut self, out: Outcome, start: Instant) -> Solution {
+        self.update_jtl();
         let e = self.kkt_errors(0.0, false);
         let mut x = self.cur.x.clone();
         for (i, xi) in x.iter_mut().enumerate() {
@@ -306,6 +320,7 @@ impl Workspace {
             solve_time_s: start.elapsed().as_secs_f64(),
             factorizations: self.lin.factorizations,
             inertia_corrections: self.lin.inertia_corrections,
+            kkt_solves: self.lin.solves,
             restoration_iterations: self.counters.restoration_iterations,
             soc_steps: self.counters.soc_steps,
             trial_evaluations: self.counters.trial_evaluations,

@@ -69,6 +69,8 @@ pub(super) struct Linear {
     pub delta_c: f64,
     pub factorizations: usize,
     pub inertia_corrections: usize,
+    /// Triangular solves (one per right-hand side and refinement step).
+    pub solves: usize,
 }
 
 /// Event counters of one solve.
@@ -98,6 +100,8 @@ pub struct Workspace {
     pub(super) filter: Filter,
     /// Gradient of the barrier objective at the current point.
     pub(super) grad_phi: Vec<f64>,
+    /// `J^T lambda` at `cur`.
+    pub(super) jtl: Vec<f64>,
     /// Scratch of length n.
     pub(super) work_n: Vec<f64>,
     /// Constraint values of the second-order correction.
@@ -112,6 +116,8 @@ pub struct Workspace {
     pub(super) theta_min: f64,
     pub(super) theta_max: f64,
     pub(super) counters: Counters,
+    /// Barrier objective of `cur` for the given `mu`, from the accepted trial point.
+    pub(super) phi_cache: Option<(f64, f64)>,
 }
 
 fn check_pattern(
@@ -163,6 +169,13 @@ impl Workspace {
         settings.validate()?;
         let n = problem.num_variables();
         let m = problem.num_constraints();
+        if n == 0 {
+            return Err(IpmError::DimensionMismatch {
+                what: "number of variables (at least 1)",
+                got: 0,
+                expected: 1,
+            });
+        }
         let jp = problem.jacobian_pattern();
         let hp = problem.hessian_pattern();
         check_pattern("Jacobian pattern", &jp, m, n)?;
@@ -220,15 +233,18 @@ impl Workspace {
                 delta_c: 0.0,
                 factorizations: 0,
                 inertia_corrections: 0,
+                solves: 0,
             },
             filter: Filter::with_capacity(256),
             grad_phi: vec![0.0; n],
+            jtl: vec![0.0; n],
             work_n: vec![0.0; n],
             c_soc: vec![0.0; m],
             rhs_x: vec![0.0; n],
             theta_min: 0.0,
             theta_max: 0.0,
             counters: Counters::default(),
+            phi_cache: None,
             resto_zl: vec![0.0; n],
             resto_zu: vec![0.0; n],
         })
