@@ -12,7 +12,7 @@
 //! [`Method::Rioc`] (paper section IV) solves it by projected Levenberg-Marquardt with the
 //! Riemannian Jacobian `dq/dgamma` of the DOC optimum ([`sensitivity`]), started from the
 //! simplex centre and from an inverse-KKT estimate ([`inverse_kkt`]); [`Method::Bilevel`]
-//! is the derivative-free baseline (`bilevel`, written on branch `ident`). Both run on the
+//! is the derivative-free baseline ([`bilevel`]). Both run on the
 //! same [`DocEvaluator`] (same DOC, warm starts, objective and budgets) and are summarised
 //! by the same code ([`summarize`]): weights, Gauss-Newton standard deviations
 //! ([`uncertainty`]), RMSE and the singular values of the Jacobian at the final point.
