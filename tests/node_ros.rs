@@ -49,7 +49,7 @@ fn ros_env() -> PathBuf {
 }
 
 /// Runs `python SCRIPT ARGS` inside a fresh network namespace with the ROS environment.
-fn run_in_netns(script: &str, args: &[String]) -> (bool, String) {
+fn run_in_netns(script: &str, args: &[String], domain: Option<&str>) -> (bool, String) {
     let env = ros_env();
     let mut cmdline = format!(
         ". '{}' && exec '{}' '{}'",
@@ -60,14 +60,13 @@ fn run_in_netns(script: &str, args: &[String]) -> (bool, String) {
     for a in args {
         cmdline.push_str(&format!(" '{a}'"));
     }
-    let out = Command::new(repo().join("launch-scripts/netns-run"))
-        .arg("sh")
-        .arg("-c")
-        .arg(&cmdline)
-        .current_dir(repo())
-        .env_remove("ROS_DOMAIN_ID")
-        .output()
-        .expect("run netns-run");
+    let mut cmd = Command::new(repo().join("launch-scripts/netns-run"));
+    cmd.arg("sh").arg("-c").arg(&cmdline).current_dir(repo());
+    match domain {
+        Some(d) => cmd.env("ROS_DOMAIN_ID", d),
+        None => cmd.env_remove("ROS_DOMAIN_ID"),
+    };
+    let out = cmd.output().expect("run netns-run");
     let text = format!(
         "{}{}",
         String::from_utf8_lossy(&out.stdout),
@@ -78,6 +77,7 @@ fn run_in_netns(script: &str, args: &[String]) -> (bool, String) {
 
 #[test]
 fn rclpy_stream_gives_one_cost_weights_per_movement_and_bad_messages_are_survived() {
+    // Remapped input topic, domain 7, reliable and best-effort publishers, bad messages.
     let dir = scratch("ros_node");
     let s = session(
         &config(),
@@ -102,7 +102,11 @@ fn rclpy_stream_gives_one_cost_weights_per_movement_and_bad_messages_are_survive
             movements.join(","),
             "--log".into(),
             dir.join("node.log").display().to_string(),
+            "--topic".into(),
+            "/arm/joint_states".into(),
         ],
+        // Both sides on domain 7: the node takes it from ROS_DOMAIN_ID as rclpy does.
+        Some("7"),
     );
     println!("{text}");
     assert!(ok, "rclpy scenario failed:\n{text}");
@@ -130,6 +134,7 @@ fn rioc_play_publishes_a_bag_to_rclpy_at_its_timing() {
             "--rate".into(),
             "4".into(),
         ],
+        None,
     );
     println!("{text}");
     assert!(ok, "rioc play check failed:\n{text}");

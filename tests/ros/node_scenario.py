@@ -4,7 +4,7 @@
 
 Starts the node, publishes bad JointStates (NaN, lengths that disagree with the names,
 unknown joints, time going backwards, a burst of 1000 messages at once), then streams
-the recording BAG (/joint_states) live, first half with a reliable publisher, second half
+the recording BAG (/joint_states) live on TOPIC (the node remapped there), first half with a reliable publisher, second half
 best effort. Checks: one rioc_msgs/CostWeights per movement (MOVEMENTS: 1 = ends on the
 bar, 0 = not), a JointTrajectory per identified one, diagnostics with the counters and the
 drops, rosout lines saying why messages were dropped, and a clean exit on Ctrl-C.
@@ -81,6 +81,8 @@ def main():
     ap.add_argument("--movements", required=True)
     ap.add_argument("--rate", type=float, default=2.0)
     ap.add_argument("--log", default="node.log")
+    ap.add_argument("--topic", default="/joint_states",
+                    help="where to publish (the node is remapped there with -r)")
     a = ap.parse_args()
     expected = [m == "1" for m in a.movements.split(",")]
 
@@ -91,7 +93,7 @@ def main():
     log = open(a.log, "w")
     node_proc = subprocess.Popen(
         [a.rioc, "node", "--ros-args", "--params-file", "config/node.yaml",
-         "-p", "diagnostics_period_s:=0.5"],
+         "-p", "diagnostics_period_s:=0.5", "-r", f"/joint_states:={a.topic}"],
         stdout=log, stderr=subprocess.STDOUT)
 
     rclpy.init()
@@ -114,8 +116,8 @@ def main():
     node.create_subscription(JointTrajectory, "/rioc/reconstruction", keep("traj"), reliable)
     node.create_subscription(DiagnosticArray, "/diagnostics", keep("diag"), reliable)
     node.create_subscription(Log, "/rosout", keep("rosout"), reliable)
-    pub_rel = node.create_publisher(JointState, "/joint_states", reliable)
-    pub_be = node.create_publisher(JointState, "/joint_states", best_effort)
+    pub_rel = node.create_publisher(JointState, a.topic, reliable)
+    pub_be = node.create_publisher(JointState, a.topic, best_effort)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     spinner = threading.Thread(target=executor.spin, daemon=True)
@@ -124,7 +126,7 @@ def main():
     try:
         matched = wait_for(lambda: pub_rel.get_subscription_count() > 0
                            and pub_be.get_subscription_count() > 0, 30)
-        check("node subscribes to /joint_states (reliable and best-effort publishers)", matched)
+        check(f"node subscribes to {a.topic} (reliable and best-effort publishers)", matched)
         check("node is running", node_proc.poll() is None)
         time.sleep(0.5)
 
@@ -228,6 +230,9 @@ def main():
     text = open(a.log).read()
     check("node exits cleanly on Ctrl-C", code == 0, f"exit {code}")
     check("node prints its final counts", "done:" in text)
+    domain = os.environ.get("ROS_DOMAIN_ID", "0")
+    check(f"node runs on ROS_DOMAIN_ID {domain} with the remapped input",
+          f"on domain {domain}: {a.topic} ->" in text)
     passed = sum(RESULTS)
     failed = len(RESULTS) - passed
     print(f"scenario: {passed} passed, {failed} failed", flush=True)
