@@ -181,3 +181,73 @@ fn rioc_replay_errors_name_the_problem() {
     let e = replay_err(&[b, "--params-file", "/nonexistent/node.yaml"]);
     assert!(e.contains("/nonexistent/node.yaml"), "{e}");
 }
+
+/// The session written with small chunks (so that a cut loses only the tail).
+fn write_small_chunked(path: &std::path::Path, s: &Session) {
+    use rioc::msgs::RosMessage;
+    let file = std::io::BufWriter::new(std::fs::File::create(path).expect("create"));
+    let mut w = mcap::WriteOptions::new()
+        .profile("ros2")
+        .chunk_size(Some(4096))
+        .create(file)
+        .expect("writer");
+    let schema = w
+        .add_schema(
+            JointState::TYPE_NAME,
+            "ros2msg",
+            JointState::schema_text().as_bytes(),
+        )
+        .expect("schema");
+    let ch = w
+        .add_channel(schema, "/joint_states", "cdr", &Default::default())
+        .expect("channel");
+    for (k, (ns, m)) in joint_states(s).into_iter().enumerate() {
+        let header = mcap::records::MessageHeader {
+            channel_id: ch,
+            sequence: k as u32,
+            log_time: ns,
+            publish_time: ns,
+        };
+        let data = rioc::msgs::encode(&m).expect("cdr");
+        w.write_to_known_channel(&header, &data).expect("write");
+    }
+    w.finish().expect("finish");
+}
+
+#[test]
+fn a_truncated_bag_keeps_the_results_before_the_damage() {
+    let dir = scratch("replay_cut");
+    let s = session(&config(), &STARTS, 10.0);
+    let full = dir.join("full.mcap");
+    write_small_chunked(&full, &s);
+    let bytes = std::fs::read(&full).expect("read");
+    // Cut in the second pointing movement: the first movement and its return survive.
+    let cut = dir.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 60 / 100]).expect("write");
+    let id = identifier();
+    let pipeline = Pipeline::new(SegmenterSettings::default(), id.target(), Method::Rioc)
+        .expect("pipeline");
+    let out = replay(&cut, pipeline, &id, &ReplayOptions::default()).expect("replay");
+    print!("{}", summary_table(&out));
+    let damage = out.damage.as_deref().expect("damage reported");
+    assert!(damage.contains("cut.mcap"), "{damage}");
+    assert!(out.messages > 300 && out.messages < s.t.len() as u64, "{}", out.messages);
+    assert!(out.results.len() >= 2, "{} results", out.results.len());
+    assert_ne!(out.results[0].report.status, SegmentStatus::Rejected);
+    assert_eq!(out.results[1].report.status, SegmentStatus::Rejected);
+    // The command says so too, and still exits 0 with the table.
+    let run = Command::new(env!("CARGO_BIN_EXE_rioc"))
+        .current_dir(repo())
+        .arg("replay")
+        .arg(&cut)
+        .output()
+        .expect("run rioc");
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{stderr}");
+    assert!(stderr.contains("the bag is damaged"), "{stderr}");
+    // A file with nothing readable is an error naming it.
+    let empty = dir.join("stub.mcap");
+    std::fs::write(&empty, &bytes[..40]).expect("write");
+    let e = replay_err(&[empty.to_str().expect("utf-8")]);
+    assert!(e.contains("stub.mcap"), "{e}");
+}
