@@ -18,6 +18,7 @@ rioc:
       offset_hold: 0.15           # for at least this long [s]
       rest_speed: 0.03            # "near zero" speed floor for the onset/offset refinement [rad/s]
       rest_fraction: 0.03         # ... or this fraction of the peak speed, if larger
+      precise_rest_noise: 0.001   # clean angles (3 std at rest below this): boundaries on the angles [rad]
       min_rest: 0.2               # rest required before an onset [s]
       min_duration: 0.4           # shorter movements are rejected [s]
       max_duration: 4.0           # longer movements are rejected [s]

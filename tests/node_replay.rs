@@ -3,6 +3,7 @@
 mod node_support;
 
 use node_support::*;
+use rioc::arm::CostTerm;
 use rioc::bag;
 use rioc::ioc::IocSettings;
 use rioc::msgs::{CostWeights, DiagnosticArray, JointState, JointTrajectory};
@@ -68,9 +69,27 @@ fn replay_identifies_each_pointing_movement_and_records_outputs() {
             let sum: f64 = rep.weights.values().sum();
             assert!((sum - 1.0).abs() < 1e-9, "weights sum {sum}");
             let rmse = rep.rmse_deg.expect("rmse");
-            // The segment starts and ends a little inside the true rests: the DOC's
-            // rest-to-rest fit of it stays within a degree.
-            assert!(rmse < 1.0, "segment {k}: rmse {rmse} deg");
+            // Clean angles: the segment runs from the last sample at rest to the first one
+            // on the bar. The generating DOC's first Euler interval does not move
+            // (q_1 = q_0 + dt dq_0 with dq_0 = 0), so the segment is one DOC interval
+            // (20 ms) shorter than the generating movement: the fit is close, the weights
+            // (badly conditioned here, see the singular values) only roughly.
+            let truth = WEIGHTS[k / 2];
+            let l1: f64 = CostTerm::ALL
+                .iter()
+                .zip(truth)
+                .map(|(c, w)| (rep.weights[c.name()] - w).abs())
+                .sum();
+            println!(
+                "segment {k}: rmse {rmse:.3e} deg, |w - w_true|_1 = {l1:.3}, singular values {:?}",
+                rep.singular_values
+            );
+            assert!(rmse < 0.1, "segment {k}: rmse {rmse} deg");
+            assert!(
+                (rep.start - (start - s.t[0]) - 0.02).abs() < 1e-6,
+                "segment {k} start"
+            );
+            assert!((rep.end - (end - s.t[0])).abs() < 1e-6, "segment {k} end");
             assert!(r.reconstruction.is_some());
         } else {
             assert_eq!(rep.status, SegmentStatus::Rejected);
@@ -225,13 +244,17 @@ fn a_truncated_bag_keeps_the_results_before_the_damage() {
     let cut = dir.join("cut.mcap");
     std::fs::write(&cut, &bytes[..bytes.len() * 60 / 100]).expect("write");
     let id = identifier();
-    let pipeline = Pipeline::new(SegmenterSettings::default(), id.target(), Method::Rioc)
-        .expect("pipeline");
+    let pipeline =
+        Pipeline::new(SegmenterSettings::default(), id.target(), Method::Rioc).expect("pipeline");
     let out = replay(&cut, pipeline, &id, &ReplayOptions::default()).expect("replay");
     print!("{}", summary_table(&out));
     let damage = out.damage.as_deref().expect("damage reported");
     assert!(damage.contains("cut.mcap"), "{damage}");
-    assert!(out.messages > 300 && out.messages < s.t.len() as u64, "{}", out.messages);
+    assert!(
+        out.messages > 300 && out.messages < s.t.len() as u64,
+        "{}",
+        out.messages
+    );
     assert!(out.results.len() >= 2, "{} results", out.results.len());
     assert_ne!(out.results[0].report.status, SegmentStatus::Rejected);
     assert_eq!(out.results[1].report.status, SegmentStatus::Rejected);

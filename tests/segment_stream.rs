@@ -105,7 +105,7 @@ fn check(segs: &[Segment], s: &Stream, tol: f64) {
 fn clean_session_gives_exact_segments() {
     let s = session();
     let segs = run(&s);
-    check(&segs, &s, 0.04);
+    check(&segs, &s, 0.0101);
     assert_eq!(
         segs.iter()
             .filter(|g| g.verdict == Verdict::Pointing)
@@ -166,7 +166,7 @@ fn reported_velocities_are_used() {
             vec![dq[0], dq[1]],
         )
     });
-    check(&segs, &s, 0.04);
+    check(&segs, &s, 0.0101);
     // Velocity-based and angle-based speeds differ slightly, so a boundary may move by a
     // sample, but the velocities must really be read: with zero velocities nothing moves.
     let (none, seg) = run_with(&s, |_, _, q, _| {
@@ -308,12 +308,12 @@ fn short_unrested_long_and_unfinished_movements_are_rejected() {
             duration: 0.12,
         },
         Piece::Rest(0.8),
-        // Two movements with a short rest between them (min_rest is 0.5 s here).
+        // Two movements with a short rest between them (min_rest is 0.6 s here).
         Piece::Move {
             to: mid,
             duration: 0.7,
         },
-        Piece::Rest(0.5),
+        Piece::Rest(0.3),
         Piece::Move {
             to: bar,
             duration: 0.7,
@@ -336,7 +336,7 @@ fn short_unrested_long_and_unfinished_movements_are_rejected() {
     s.t.truncate(cut);
     s.q.truncate(cut);
     let settings = SegmenterSettings {
-        min_rest: 0.5,
+        min_rest: 0.6,
         ..SegmenterSettings::default()
     };
     let mut seg = Segmenter::new(settings, target()).expect("valid");
@@ -558,6 +558,6 @@ fn other_sampling_rates_and_time_origins() {
     for rate in [50.0, 250.0] {
         let s = stream(starts, &pieces, rate, 1.7e9);
         let segs = run(&s);
-        check(&segs, &s, 0.04);
+        check(&segs, &s, 0.0101);
     }
 }

@@ -71,6 +71,8 @@ struct Motion {
     rest_before: f64,
     /// Median speed during the rest before (the speed noise floor).
     noise: f64,
+    /// Start time of the rest run before the onset.
+    rest_from: Option<f64>,
     peak: f64,
     peak_at: usize,
     last_fast: usize,
@@ -272,12 +274,15 @@ impl Segmenter {
         match &mut self.phase {
             Phase::Rest { run, in_run } => {
                 if s >= st.onset_speed {
+                    let run = *run;
                     let rest_before = run.map_or(0.0, |(a, b)| b - a);
                     let noise = run.map_or(0.0, |r| self.rest_level(r));
+                    let rest_from = run.map(|r| r.0);
                     self.phase = Phase::Moving(Motion {
                         detect: g,
                         rest_before,
                         noise,
+                        rest_from,
                         peak: s,
                         peak_at: g,
                         last_fast: g,
@@ -387,9 +392,76 @@ impl Segmenter {
         best
     }
 
+    /// Mean and 3-sigma spread (largest over the joints) of the angles at rest from time
+    /// `first` up to half a speed window before the global index `to` (the speed-refined
+    /// onset, which may lie a little inside the movement).
+    fn rest_posture(&self, first: f64, to: usize) -> Option<([f64; 2], f64)> {
+        let lo = self.floor.max(self.base) - self.base;
+        let until = self.buf[to - self.base].t - 0.5 * self.settings.speed_window;
+        let q: Vec<[f64; 2]> = self
+            .buf
+            .range(lo..=to - self.base)
+            .filter(|x| x.t >= first && x.t <= until)
+            .map(|x| x.q)
+            .collect();
+        if q.len() < 3 {
+            return None;
+        }
+        let n = q.len() as f64;
+        let mean = [
+            q.iter().map(|v| v[0]).sum::<f64>() / n,
+            q.iter().map(|v| v[1]).sum::<f64>() / n,
+        ];
+        let var = |j: usize| q.iter().map(|v| (v[j] - mean[j]).powi(2)).sum::<f64>() / (n - 1.0);
+        Some((mean, 3.0 * var(0).max(var(1)).sqrt()))
+    }
+
+    /// With clean angles (rest spread below `precise_rest_noise`), moves the onset to the
+    /// last sample still at the rest posture and the offset to the first sample at the final
+    /// posture: exact to the sample, where the speed threshold is only near.
+    fn refine_on_angles(&self, m: &Motion, on: usize, off: usize, until: usize) -> (usize, usize) {
+        let Some((q_rest, spread)) = m.rest_from.and_then(|f| self.rest_posture(f, on)) else {
+            return (on, off);
+        };
+        if spread > self.settings.precise_rest_noise {
+            return (on, off);
+        }
+        let delta = spread + 1e-9;
+        let q = |g: usize| self.buf[g - self.base].q;
+        let dist = |g: usize, r: [f64; 2]| (q(g)[0] - r[0]).abs().max((q(g)[1] - r[1]).abs());
+        let lo = self.floor.max(self.base);
+        let mut a = on;
+        if dist(a, q_rest) > delta {
+            while a > lo && dist(a, q_rest) > delta {
+                a -= 1;
+            }
+        } else {
+            while a < m.peak_at && dist(a + 1, q_rest) <= delta {
+                a += 1;
+            }
+        }
+        let q_end = q(until);
+        let mut b = off;
+        if dist(b, q_end) > delta {
+            while b < until && dist(b, q_end) > delta {
+                b += 1;
+            }
+        } else {
+            while b > m.last_fast + 1 && dist(b - 1, q_end) <= delta {
+                b -= 1;
+            }
+        }
+        if a < b {
+            (a, b)
+        } else {
+            (on, off)
+        }
+    }
+
     fn close(&mut self, m: Motion, until: usize, out: &mut Vec<Segment>) {
         let on = self.refine_onset(&m);
         let off = self.refine_offset(&m, until);
+        let (on, off) = self.refine_on_angles(&m, on, off, until);
         let st = &self.settings;
         let (t_on, t_off) = (self.buf[on - self.base].t, self.buf[off - self.base].t);
         let duration = t_off - t_on;

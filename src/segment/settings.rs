@@ -35,6 +35,10 @@ pub struct SegmenterSettings {
     pub rest_speed: f64,
     /// See `rest_speed`.
     pub rest_fraction: f64,
+    /// When the angles at rest spread less than this (3 standard deviations, rad), the
+    /// onset and offset are then placed on the angles themselves: the last sample at the
+    /// rest posture and the first at the final one (exact for clean data).
+    pub precise_rest_noise: f64,
     /// Time at rest (speed below `offset_speed`) required before an onset counts.
     pub min_rest: f64,
     /// Shorter movements are reported as rejected.
@@ -57,6 +61,7 @@ impl Default for SegmenterSettings {
             offset_hold: 0.15,
             rest_speed: 0.03,
             rest_fraction: 0.03,
+            precise_rest_noise: 1e-3,
             min_rest: 0.2,
             min_duration: 0.4,
             max_duration: 4.0,
@@ -112,6 +117,7 @@ impl SegmenterSettings {
             ("rest_speed", self.rest_speed),
             ("min_rest", self.min_rest),
             ("min_duration", self.min_duration),
+            ("precise_rest_noise", self.precise_rest_noise),
         ];
         for (field, value) in non_negative {
             if !(value.is_finite() && value >= 0.0) {

@@ -61,6 +61,14 @@ fn interpolate(dt: f64, q: &[[f64; 2]], t: f64) -> [f64; 2] {
     ]
 }
 
+/// The weights of the k-th pointing movement of a session: `WEIGHTS[k % 3]` (in the order
+/// of `CostTerm::ALL`).
+pub const WEIGHTS: [[f64; NUM_COSTS]; 3] = [
+    [0.05, 0.3, 0.05, 0.1, 0.2, 0.2, 0.1],
+    [0.2, 0.1, 0.1, 0.2, 0.1, 0.2, 0.1],
+    [0.1, 0.2, 0.05, 0.05, 0.3, 0.2, 0.1],
+];
+
 /// A recorded session: samples and, per movement, (start, end, ends on the bar).
 pub struct Session {
     pub t: Vec<f64>,
@@ -72,11 +80,6 @@ pub struct Session {
 /// after 0.8 s of rest, followed by 0.8 s on the bar and a 0.9 s minimum-jerk return to the
 /// next start posture (the last one returns to its own).
 pub fn session(cfg: &ArmConfig, starts: &[[f64; 2]], t0: f64) -> Session {
-    let weights = [
-        [0.05, 0.3, 0.05, 0.1, 0.2, 0.2, 0.1],
-        [0.2, 0.1, 0.1, 0.2, 0.1, 0.2, 0.1],
-        [0.1, 0.2, 0.05, 0.05, 0.3, 0.2, 0.1],
-    ];
     let mut s = Session {
         t: Vec::new(),
         q: Vec::new(),
@@ -91,7 +94,7 @@ pub fn session(cfg: &ArmConfig, starts: &[[f64; 2]], t0: f64) -> Session {
     };
     for (k, &start) in starts.iter().enumerate() {
         let duration = 1.0 + 0.2 * k as f64;
-        let (dt, q) = doc_movement(cfg, start, duration, weights[k % weights.len()]);
+        let (dt, q) = doc_movement(cfg, start, duration, WEIGHTS[k % WEIGHTS.len()]);
         let end = q[q.len() - 1];
         for _ in 0..80 {
             push(&mut s, &mut t, start);
