@@ -14,6 +14,7 @@
 //! - [`node`]: the ROS 2 node and the pipeline it shares with the replay harness.
 
 pub mod arm;
+pub mod bench;
 pub mod bag;
 pub mod cli;
 pub mod config;
@@ -23,6 +24,7 @@ pub mod kkt;
 pub mod msgs;
 pub mod nlp;
 pub mod node;
+pub mod plot;
 pub mod problems;
 pub mod report;
 pub mod segment;

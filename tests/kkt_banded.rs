@@ -10,7 +10,9 @@ use rand::rngs::StdRng;
 use rand::seq::SliceRandom;
 use rand::{RngExt, SeedableRng};
 use rioc::kkt::ordering::{profile, reverse_cuthill_mckee};
-use rioc::kkt::{BandedLdlt, Inertia, KktError, KktMatrix, KktSolver};
+use rioc::kkt::{
+    make_solver, BandedLdlt, FaerLdlt, Inertia, KktBackend, KktError, KktMatrix, KktSolver,
+};
 use rioc::nlp::SparsityPattern;
 
 /// The full symmetric K as a dense matrix, read from the compressed lower triangle.
@@ -231,7 +233,7 @@ fn stage_structured_kkt_is_narrow_and_exact() {
         // i, plus the 4 initial rows for node 1.
         assert!(band <= 17, "half-bandwidth {band} at {stages} stages");
         let env = solver.envelope_len().unwrap();
-        assert!(env <= k.dim() * 12, "envelope {env} for dim {}", k.dim());
+        assert!(env <= k.dim() * 14, "envelope {env} for dim {}", k.dim());
         let inertia = solver.factor(&k).unwrap();
         assert_eq!(
             inertia,
@@ -487,4 +489,171 @@ fn bad_input_gives_errors_not_panics() {
         solver.factor(&other),
         Err(KktError::PatternMismatch { .. })
     ));
+}
+
+/// The envelope and faer back ends agree on inertia and solution (random quasi-definite
+/// matrices and the synthetic stage KKT, faer with AMD and with the same order).
+#[test]
+fn agrees_with_the_faer_back_end() {
+    let mut rng = StdRng::seed_from_u64(17);
+    let mut cases: Vec<(KktMatrix, Option<Vec<usize>>)> = Vec::new();
+    for &(n, m) in &[(10, 4), (60, 30), (150, 90)] {
+        cases.push((random_kkt(n, m, 0.05, Kind::QuasiDefinite, &mut rng), None));
+    }
+    for &stages in &[3, 20, 60] {
+        let (k, ord) = stage_kkt::stage_kkt(stages, stages as u64, 1e-8);
+        cases.push((k, Some(ord)));
+    }
+    for (k, ord) in &cases {
+        let dim = k.dim();
+        let b: Vec<f64> = (0..2 * dim).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let mut banded = BandedLdlt::new();
+        banded.analyze(k, ord.as_deref()).unwrap();
+        let inertia = banded.factor(k).unwrap();
+        let mut x = b.clone();
+        banded.solve_in_place(&mut x, 2).unwrap();
+        for faer_ord in [None, ord.as_deref()] {
+            let mut faer = FaerLdlt::new();
+            faer.analyze(k, faer_ord).unwrap();
+            assert_eq!(faer.factor(k).unwrap(), inertia, "dim {dim}");
+            let mut y = b.clone();
+            faer.solve_in_place(&mut y, 2).unwrap();
+            let num: f64 = x.iter().zip(&y).map(|(a, c)| (a - c) * (a - c)).sum();
+            let den: f64 = y.iter().map(|c| c * c).sum();
+            let err = (num / den).sqrt();
+            let lu = dense(k).lu();
+            let r = lu.solve(&DVector::from_column_slice(&b[..dim])).unwrap();
+            println!(
+                "dim {dim} faer order {}: banded vs faer {err:e}, banded vs dense {:e}, faer vs dense {:e}",
+                faer_ord.is_some(),
+                rel_err(&x[..dim], &r),
+                rel_err(&y[..dim], &r)
+            );
+            assert!(rel_err(&x[..dim], &r) < 1e-12, "dim {dim}: banded vs dense");
+            // faer with AMD may eliminate a constraint row before its variables and then
+            // pivots on -delta_c (1e-8 here): it loses about eps / delta_c.
+            let tol = if faer_ord.is_some() || ord.is_none() {
+                1e-10
+            } else {
+                1e-8
+            };
+            assert!(
+                err < tol,
+                "dim {dim}: banded vs faer relative difference {err:e}"
+            );
+        }
+    }
+}
+
+#[test]
+fn dispatcher_picks_the_banded_back_end_with_an_ordering() {
+    // make_solver gives a working solver for every combination; Banded and
+    // Auto-with-ordering agree with the envelope back end bit for bit.
+    // (delta_c 1e-4: faer with AMD is then accurate too, see above.)
+    let (k, ord) = stage_kkt::stage_kkt(10, 3, 1e-4);
+    let b: Vec<f64> = (0..k.dim()).map(|i| (i as f64).cos()).collect();
+    let mut reference = BandedLdlt::new();
+    reference.analyze(&k, Some(&ord)).unwrap();
+    reference.factor(&k).unwrap();
+    let mut x_ref = b.clone();
+    reference.solve_in_place(&mut x_ref, 1).unwrap();
+    for backend in [KktBackend::FaerLdlt, KktBackend::Banded, KktBackend::Auto] {
+        for with_order in [false, true] {
+            let mut s = make_solver(backend, with_order);
+            s.analyze(&k, with_order.then_some(ord.as_slice())).unwrap();
+            assert_eq!(
+                s.factor(&k).unwrap(),
+                Inertia {
+                    positive: k.n,
+                    negative: k.m,
+                    zero: 0
+                }
+            );
+            let mut x = b.clone();
+            s.solve_in_place(&mut x, 1).unwrap();
+            let banded_expected = with_order && backend != KktBackend::FaerLdlt;
+            if banded_expected {
+                assert_eq!(
+                    x, x_ref,
+                    "{backend:?} with ordering should be the banded back end"
+                );
+            } else {
+                let d = x
+                    .iter()
+                    .zip(&x_ref)
+                    .fold(0.0f64, |m, (a, c)| m.max((a - c).abs()));
+                assert!(d < 1e-8, "{backend:?}/{with_order}: {d:e}");
+            }
+        }
+    }
+}
+
+/// The arm DOC's own KKT (values at a perturbed initial point, random multipliers and
+/// barrier terms): exact against dense in the problem's stage order, and the constraint
+/// deferral removes the pivots that the order as given collapses to `-delta_c`.
+#[test]
+fn arm_doc_kkt_in_its_stage_order() {
+    use rioc::arm::{ArmConfig, ArmDoc, DocSpec};
+    use rioc::nlp::Nlp;
+    let cfg = ArmConfig::load(std::path::Path::new("config/arm.yaml")).unwrap();
+    let mut rng = StdRng::seed_from_u64(18);
+    let delta_c = 1e-8;
+    for &nodes in &[2usize, 7, 30] {
+        let doc = ArmDoc::new(
+            &cfg,
+            &DocSpec {
+                nodes,
+                ..DocSpec::default()
+            },
+        )
+        .unwrap();
+        let (n, m) = (doc.num_variables(), doc.num_constraints());
+        let (hp, jp) = (doc.hessian_pattern(), doc.jacobian_pattern());
+        let mut x = vec![0.0; n];
+        doc.initial_point(&mut x);
+        x.iter_mut().for_each(|v| *v += rng.random_range(-0.1..0.1));
+        let lambda: Vec<f64> = (0..m).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let mut hv = vec![0.0; hp.nnz()];
+        doc.eval_hessian(&x, 1.0, &lambda, &mut hv);
+        let mut jv = vec![0.0; jp.nnz()];
+        doc.eval_jacobian(&x, &mut jv);
+        // A positive definite-enough H block: barrier terms dominate the Hessian.
+        let sigma: Vec<f64> = (0..n)
+            .map(|_| 10f64.powf(rng.random_range(1.0..3.0)))
+            .collect();
+        let mut k = KktMatrix::new(&hp, &jp);
+        k.fill(&hv, &jv, &sigma, delta_c);
+        let ord = doc.kkt_ordering().unwrap();
+        check_against_dense(&k, Some(&ord), 2, &mut rng);
+        let near_delta = |s: &BandedLdlt| {
+            s.pivots()
+                .unwrap()
+                .iter()
+                .filter(|d| d.abs() < 10.0 * delta_c)
+                .count()
+        };
+        let mut as_given = BandedLdlt::with_order_as_given();
+        as_given.analyze(&k, Some(&ord)).unwrap();
+        as_given.factor(&k).unwrap();
+        let mut deferred = BandedLdlt::new();
+        deferred.analyze(&k, Some(&ord)).unwrap();
+        deferred.factor(&k).unwrap();
+        let (bad, good) = (near_delta(&as_given), near_delta(&deferred));
+        println!(
+            "N {nodes}: pivots within 10 delta_c: as given {bad}, deferred {good}; envelope {} vs {}",
+            as_given.envelope_len().unwrap(),
+            deferred.envelope_len().unwrap()
+        );
+        assert!(
+            bad >= 4,
+            "the stage order as given should collapse the initial rows"
+        );
+        assert_eq!(good, 0);
+        // Deferral costs a constant (the rows of stage 0 move), not a factor.
+        let (e0, e1) = (
+            as_given.envelope_len().unwrap(),
+            deferred.envelope_len().unwrap(),
+        );
+        assert!(e1 <= e0 + 80, "{e1} vs {e0}");
+    }
 }

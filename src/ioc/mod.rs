@@ -22,12 +22,15 @@
 //! to `settings.max_doc_solves`, `settings.max_wall_time_s` (measured by
 //! [`DocEvaluator::elapsed_s`]) and its iteration budget, and returns its best gamma.
 
+pub mod bilevel;
+pub mod csv;
 pub mod evaluator;
 pub mod inverse_kkt;
 pub mod resample;
 pub mod rioc;
 pub mod sensitivity;
 pub mod simplex;
+pub mod synth;
 pub mod uncertainty;
 
 pub use evaluator::DocEvaluator;
@@ -70,7 +73,9 @@ pub struct IocSettings {
     /// `|d gamma|_inf <= step_tol`.
     pub step_tol: f64,
     /// Converged when the Gauss-Newton model predicts a decrease below
-    /// `reduction_tol * F` (nothing left to gain at this point).
+    /// `reduction_tol * F`. One standard deviation of gamma changes F by about
+    /// `sigma^2 = F / (2N - 6)`, so 1e-6 stops far inside the statistical uncertainty; for
+    /// a noise-free movement F itself goes to zero and the test stays scale-free.
     pub reduction_tol: f64,
     /// Run several starts (simplex centre, inverse-KKT estimate, `extra_starts` random
     /// points) and keep the best; otherwise only the inverse-KKT estimate.
@@ -83,7 +88,8 @@ pub struct IocSettings {
     pub initial_damping: f64,
     /// Barrier parameter of warm-started DOC solves (the previous solution is close).
     pub warm_start_mu: f64,
-    /// The DOC solver.
+    /// The DOC solver (default: `IpmSettings` with `tol` 1e-10, so that the DOC optimum,
+    /// hence F and its Jacobian, are accurate well below the angles' noise).
     pub ipm: IpmSettings,
 }
 
@@ -95,13 +101,16 @@ impl Default for IocSettings {
             max_doc_solves: 400,
             max_wall_time_s: 30.0,
             step_tol: 1e-7,
-            reduction_tol: 1e-10,
+            reduction_tol: 1e-6,
             multistart: true,
             extra_starts: 0,
             seed: 0,
             initial_damping: 1e-4,
             warm_start_mu: 1e-6,
-            ipm: IpmSettings::default(),
+            ipm: IpmSettings {
+                tol: 1e-10,
+                ..IpmSettings::default()
+            },
         }
     }
 }
@@ -253,13 +262,7 @@ pub fn identify(
     };
     let outer = match method {
         Method::Rioc => rioc::run(&mut evaluator, settings),
-        Method::Bilevel => OuterResult {
-            gamma: [1.0 / NUM_COSTS as f64; NUM_GAMMA],
-            objective: f64::INFINITY,
-            status: SegmentStatus::Failed,
-            reason: "the bilevel method is not available in this build".into(),
-            iterations: 0,
-        },
+        Method::Bilevel => bilevel::run(&mut evaluator, settings),
     };
     let mut id = summarize(&mut evaluator, &outer, method);
     id.report.start = start;
