@@ -14,8 +14,8 @@
 //! - [`node`]: the ROS 2 node and the pipeline it shares with the replay harness.
 
 pub mod arm;
-pub mod bench;
 pub mod bag;
+pub mod bench;
 pub mod cli;
 pub mod config;
 pub mod ioc;

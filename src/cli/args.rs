@@ -32,7 +32,10 @@ pub fn parse_number(option: &str, text: &str) -> anyhow::Result<f64> {
 /// positive sum that is not 1 is normalised; the returned flag says so.
 pub fn checked_weights(option: &str, w: &[f64]) -> anyhow::Result<(Vec<f64>, bool)> {
     if let Some((i, v)) = w.iter().enumerate().find(|(_, v)| **v < 0.0) {
-        anyhow::bail!("{option}: weight {} is negative ({v}); weights must be >= 0", i + 1);
+        anyhow::bail!(
+            "{option}: weight {} is negative ({v}); weights must be >= 0",
+            i + 1
+        );
     }
     let sum: f64 = w.iter().sum();
     if sum <= 0.0 {
@@ -68,7 +71,9 @@ mod tests {
         let (w, normalised) = checked_weights("--w", &[1.0, 3.0]).unwrap();
         assert!(normalised);
         assert!((w[0] - 0.25).abs() < 1e-15 && (w[1] - 0.75).abs() < 1e-15);
-        let e = checked_weights("--w", &[0.5, -0.1]).unwrap_err().to_string();
+        let e = checked_weights("--w", &[0.5, -0.1])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("weight 2 is negative"), "{e}");
         assert!(checked_weights("--w", &[0.0, 0.0]).is_err());
     }

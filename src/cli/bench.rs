@@ -164,15 +164,22 @@ pub fn run(args: &IocBenchArgs) -> anyhow::Result<()> {
     }
     let mut results = Vec::new();
     for (k, case) in CASES.iter().enumerate() {
-        let result = run_case(&cfg, &settings, case, args, args.seed.wrapping_add(k as u64))
-            .with_context(|| format!("movement {}", case.name))?;
+        let result = run_case(
+            &cfg,
+            &settings,
+            case,
+            args,
+            args.seed.wrapping_add(k as u64),
+        )
+        .with_context(|| format!("movement {}", case.name))?;
         eprintln!("{}", row(&result));
         results.push(result);
     }
     println!("{}", table(&results, args));
     if let Some(path) = &args.json {
         let json = serde_json::to_string_pretty(&results).context("cannot serialise results")?;
-        std::fs::write(path, json + "\n").with_context(|| format!("cannot write {}", path.display()))?;
+        std::fs::write(path, json + "\n")
+            .with_context(|| format!("cannot write {}", path.display()))?;
     }
     Ok(())
 }
@@ -192,7 +199,14 @@ fn run_case(
         weights: case.weights,
         final_rest: true,
     };
-    let obs = synth::observation(cfg, &spec, &settings.ipm, args.rate, args.noise_deg.to_radians(), seed)?;
+    let obs = synth::observation(
+        cfg,
+        &spec,
+        &settings.ipm,
+        args.rate,
+        args.noise_deg.to_radians(),
+        seed,
+    )?;
     let mut methods = vec![Method::Rioc];
     if !args.no_bilevel {
         methods.push(Method::Bilevel);
@@ -241,7 +255,9 @@ fn row(r: &CaseResult) -> String {
         "{:<4} {} | {} | {:>7}",
         r.case.name,
         m(&r.rioc),
-        r.bilevel.as_ref().map_or_else(|| format!("{:<49}", "(skipped)"), m),
+        r.bilevel
+            .as_ref()
+            .map_or_else(|| format!("{:<49}", "(skipped)"), m),
         opt(ratio, 1)
     )
 }
@@ -252,8 +268,14 @@ pub fn table(results: &[CaseResult], args: &IocBenchArgs) -> String {
         "rioc bench ioc: N = {}, bar at {BAR_X} m, noise {} deg (seed {}), {} Hz\n",
         args.nodes, args.noise_deg, args.seed, args.rate
     );
-    let head = format!("{:>9} {:>6} {:>8} {:>8} {:<14}", "time_s", "docs", "rmse_deg", "|dw|_1", "status");
-    s.push_str(&format!("{:<4} {:<49} | {:<49} | {:>7}\n", "", "RIOC", "bilevel", ""));
+    let head = format!(
+        "{:>9} {:>6} {:>8} {:>8} {:<14}",
+        "time_s", "docs", "rmse_deg", "|dw|_1", "status"
+    );
+    s.push_str(&format!(
+        "{:<4} {:<49} | {:<49} | {:>7}\n",
+        "", "RIOC", "bilevel", ""
+    ));
     s.push_str(&format!("{:<4} {head} | {head} | {:>7}\n", "move", "ratio"));
     for r in results {
         s.push_str(&row(r));
@@ -268,7 +290,10 @@ pub fn table(results: &[CaseResult], args: &IocBenchArgs) -> String {
         rioc_max,
         if rioc_max < 0.2 { "met" } else { "NOT met" }
     ));
-    let bilevel: Vec<f64> = results.iter().filter_map(|r| r.bilevel.as_ref().map(|b| b.time_s)).collect();
+    let bilevel: Vec<f64> = results
+        .iter()
+        .filter_map(|r| r.bilevel.as_ref().map(|b| b.time_s))
+        .collect();
     if bilevel.len() == results.len() && !results.is_empty() {
         let total: f64 = bilevel.iter().sum();
         let ratio = total / rioc_total;

@@ -101,7 +101,10 @@ pub fn run(args: &DocArgs) -> anyhow::Result<()> {
         status: sol.status,
         iterations: sol.stats.iterations,
         objective: sol.stats.objective,
-        costs: CostTerm::ALL.iter().map(|c| (c.name(), raw[c.index()])).collect(),
+        costs: CostTerm::ALL
+            .iter()
+            .map(|c| (c.name(), raw[c.index()]))
+            .collect(),
         weights: CostTerm::ALL
             .iter()
             .map(|c| (c.name(), spec.weights[c.index()]))

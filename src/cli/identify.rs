@@ -149,7 +149,10 @@ pub fn figure<'a>(
             t: &obs.t,
             q: &obs.q,
         },
-        reconstructed: id.reconstruction.as_ref().map(|r| Series { t: &r.t, q: &r.q }),
+        reconstructed: id
+            .reconstruction
+            .as_ref()
+            .map(|r| Series { t: &r.t, q: &r.q }),
         weights,
     }
 }
@@ -157,5 +160,6 @@ pub fn figure<'a>(
 /// Writes a report with the given segments as pretty JSON.
 pub fn write_report(path: &Path, report: &Report) -> anyhow::Result<()> {
     let json = serde_json::to_string_pretty(report).context("cannot serialise the report")?;
-    std::fs::write(path, json + "\n").with_context(|| format!("cannot write report {}", path.display()))
+    std::fs::write(path, json + "\n")
+        .with_context(|| format!("cannot write report {}", path.display()))
 }

@@ -100,8 +100,12 @@ mod tests {
     fn number_lists_are_checked() {
         assert_eq!(parse_numbers::<2>("-1.4, 0.2"), Ok([-1.4, 0.2]));
         assert!(parse_numbers::<2>("1").unwrap_err().contains("expected 2"));
-        assert!(parse_numbers::<2>("1,x").unwrap_err().contains("value 2 (`x`)"));
-        assert!(parse_numbers::<2>("1,nan").unwrap_err().contains("not finite"));
+        assert!(parse_numbers::<2>("1,x")
+            .unwrap_err()
+            .contains("value 2 (`x`)"));
+        assert!(parse_numbers::<2>("1,nan")
+            .unwrap_err()
+            .contains("not finite"));
         assert!(parse_positive("0").unwrap_err().contains("> 0"));
         assert!(parse_nonnegative("-1").unwrap_err().contains(">= 0"));
         assert_eq!(parse_nonnegative("0.5"), Ok(0.5));

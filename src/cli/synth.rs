@@ -1,6 +1,8 @@
 //! `rioc synth`: a synthetic observed movement (CSV) from chosen weights.
 
-use super::{load_config, parse_finite, parse_nonnegative, parse_numbers, parse_positive, DEFAULT_CONFIG};
+use super::{
+    load_config, parse_finite, parse_nonnegative, parse_numbers, parse_positive, DEFAULT_CONFIG,
+};
 use crate::arm::{CostTerm, DocSpec, NUM_COSTS};
 use crate::ioc::{csv, synth};
 use anyhow::{bail, Context};

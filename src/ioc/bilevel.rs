@@ -262,7 +262,10 @@ pub fn run(evaluator: &mut DocEvaluator, settings: &IocSettings) -> OuterResult 
     let start = [1.0 / (DIM + 1) as f64; DIM];
     let r = search(objective, &start, &search_settings);
     let failures = if r.failed_evaluations > 0 {
-        format!(", {} evaluations without a DOC solution", r.failed_evaluations)
+        format!(
+            ", {} evaluations without a DOC solution",
+            r.failed_evaluations
+        )
     } else {
         String::new()
     };
@@ -274,7 +277,10 @@ pub fn run(evaluator: &mut DocEvaluator, settings: &IocSettings) -> OuterResult 
         ),
         SearchStop::TimeLimit => (
             SegmentStatus::MaxIterations,
-            format!("wall-time budget ({} s) exhausted", settings.max_wall_time_s),
+            format!(
+                "wall-time budget ({} s) exhausted",
+                settings.max_wall_time_s
+            ),
         ),
         SearchStop::Failed(why) => (SegmentStatus::Failed, why.clone()),
     };
@@ -282,7 +288,10 @@ pub fn run(evaluator: &mut DocEvaluator, settings: &IocSettings) -> OuterResult 
         gamma: r.gamma,
         objective: r.objective,
         status,
-        reason: format!("bilevel (COBYLA, {} evaluations): {reason}{failures}", r.evaluations),
+        reason: format!(
+            "bilevel (COBYLA, {} evaluations): {reason}{failures}",
+            r.evaluations
+        ),
         iterations: r.evaluations,
     }
 }

@@ -55,7 +55,7 @@ pub struct Movement {
 /// so a movement made with other weights could not be identified back.
 pub fn solve(cfg: &ArmConfig, spec: &DocSpec, ipm: &IpmSettings) -> Result<Trajectory, SynthError> {
     let sum: f64 = spec.weights.iter().sum();
-    if !((sum - 1.0).abs() <= 1e-9) {
+    if !sum.is_finite() || (sum - 1.0).abs() > 1e-9 {
         return Err(SynthError::WeightSum(sum));
     }
     let doc = ArmDoc::new(cfg, spec)?;
