@@ -15,7 +15,9 @@
 
 pub mod arm;
 pub mod bag;
+pub mod bench;
 pub mod cli;
+pub mod config;
 pub mod ioc;
 pub mod ipm;
 pub mod kkt;

@@ -1,12 +1,13 @@
-//! The `rioc` command line.
+//! The `rioc` command: DOC solves, identification, the ROS 2 node and the replay harness.
 
 use clap::{Parser, Subcommand};
-use rioc::cli;
-use std::process::ExitCode;
 
-/// Riemannian inverse optimal control of arm pointing movements.
 #[derive(Debug, Parser)]
-#[command(name = "rioc", version, about)]
+#[command(
+    name = "rioc",
+    version,
+    about = "Riemannian inverse optimal control of arm pointing movements"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -14,27 +15,36 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Identify the cost weights of one movement (CSV `t,shoulder,elbow`).
-    Identify(cli::identify::IdentifyArgs),
-    /// Write a synthetic movement (CSV) made by the DOC at given weights.
-    Synth(cli::synth::SynthArgs),
-    /// Benchmarks.
+    /// Solve one arm pointing DOC and print the optimal movement as JSON.
+    Doc(rioc::cli::doc::DocArgs),
+    /// Identify the cost weights of one observed movement (CSV t,shoulder,elbow).
+    Identify(rioc::cli::identify::IdentifyArgs),
+    /// Write a synthetic observed movement (DOC optimum at given weights, optional noise).
+    Synth(rioc::cli::synth::SynthArgs),
+    /// Benchmarks: `bench doc` (IPM vs IPOPT), `bench ioc` (RIOC vs bilevel).
     #[command(subcommand)]
-    Bench(cli::bench::BenchCommand),
+    Bench(rioc::cli::bench::BenchCommand),
+    /// Run the ROS 2 node: joint states in, identified cost weights out.
+    Node(rioc::node::cli::NodeArgs),
+    /// Replay a recorded bag through the node's pipeline, without ROS.
+    Replay(rioc::node::cli::ReplayArgs),
+    /// Publish a recorded JointState topic onto DDS at its recorded timing.
+    Play(rioc::node::cli::PlayArgs),
 }
 
-fn main() -> ExitCode {
+fn main() {
     let cli = Cli::parse();
     let result = match &cli.command {
-        Command::Identify(args) => cli::identify::run(args),
-        Command::Synth(args) => cli::synth::run(args),
-        Command::Bench(cli::bench::BenchCommand::Ioc(args)) => cli::bench::run(args),
+        Command::Doc(args) => rioc::cli::doc::run(args),
+        Command::Identify(args) => rioc::cli::identify::run(args),
+        Command::Synth(args) => rioc::cli::synth::run(args),
+        Command::Bench(command) => rioc::cli::bench::run_command(command),
+        Command::Node(args) => rioc::node::cli::run_node(args),
+        Command::Replay(args) => rioc::node::cli::run_replay(args),
+        Command::Play(args) => rioc::node::cli::run_play(args),
     };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::FAILURE
-        }
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(2);
     }
 }

@@ -31,6 +31,8 @@ pub struct IpmSettings {
 
     // --- barrier parameter ---
     pub mu_init: f64,
+    /// Hard floor of the barrier parameter, which otherwise stops at `tol / 10` (IPOPT's
+    /// rule); IPOPT's default 1e-11 would make `tol < 1e-10` unreachable.
     pub mu_min: f64,
     pub kappa_mu: f64,
     pub theta_mu: f64,
@@ -115,7 +117,7 @@ impl Default for IpmSettings {
             max_wall_time_s: 1e6,
             s_max: 100.0,
             mu_init: 0.1,
-            mu_min: 1e-11,
+            mu_min: 1e-14,
             kappa_mu: 0.2,
             theta_mu: 1.5,
             kappa_eps: 10.0,
@@ -152,7 +154,7 @@ impl Default for IpmSettings {
             kappa_w_plus_bar: 100.0,
             kappa_w_minus: 1.0 / 3.0,
             max_refinement_steps: 3,
-            refinement_tol: 1e-12,
+            refinement_tol: 1e-10,
             kappa_resto: 0.9,
             infeasibility_tol: 1e-8,
             print_level: 0,
