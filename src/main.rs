@@ -3,7 +3,11 @@
 use clap::{Parser, Subcommand};
 
 #[derive(Debug, Parser)]
-#[command(name = "rioc", version, about = "Riemannian inverse optimal control of arm pointing movements")]
+#[command(
+    name = "rioc",
+    version,
+    about = "Riemannian inverse optimal control of arm pointing movements"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -13,12 +17,21 @@ struct Cli {
 enum Command {
     /// Solve one arm pointing DOC and print the optimal movement as JSON.
     Doc(rioc::cli::doc::DocArgs),
+    /// Run the ROS 2 node: joint states in, identified cost weights out.
+    Node(rioc::node::cli::NodeArgs),
+    /// Replay a recorded bag through the node's pipeline, without ROS.
+    Replay(rioc::node::cli::ReplayArgs),
+    /// Publish a recorded JointState topic onto DDS at its recorded timing.
+    Play(rioc::node::cli::PlayArgs),
 }
 
 fn main() {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Doc(args) => rioc::cli::doc::run(args),
+        Command::Node(args) => rioc::node::cli::run_node(args),
+        Command::Replay(args) => rioc::node::cli::run_replay(args),
+        Command::Play(args) => rioc::node::cli::run_play(args),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
