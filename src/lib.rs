@@ -12,6 +12,7 @@
 //! - [`bag`]: rosbag2 MCAP reading and writing.
 //! - [`segment`]: online segmentation of a joint stream into pointing movements.
 //! - [`node`]: the ROS 2 node and the pipeline it shares with the replay harness.
+//! - [`recording`]: synthetic multi-movement joint-state recordings (`rioc synth-bag`).
 
 pub mod arm;
 pub mod bag;
@@ -25,5 +26,6 @@ pub mod nlp;
 pub mod node;
 pub mod plot;
 pub mod problems;
+pub mod recording;
 pub mod report;
 pub mod segment;

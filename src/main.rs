@@ -23,6 +23,8 @@ enum Command {
     Replay(rioc::node::cli::ReplayArgs),
     /// Publish a recorded JointState topic onto DDS at its recorded timing.
     Play(rioc::node::cli::PlayArgs),
+    /// Write a synthetic recording (MCAP) of pointing movements, rests and returns.
+    SynthBag(rioc::recording::cli::SynthBagArgs),
 }
 
 fn main() {
@@ -32,6 +34,7 @@ fn main() {
         Command::Node(args) => rioc::node::cli::run_node(args),
         Command::Replay(args) => rioc::node::cli::run_replay(args),
         Command::Play(args) => rioc::node::cli::run_play(args),
+        Command::SynthBag(args) => rioc::recording::cli::run(args),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -1,0 +1,313 @@
+//! Synthetic recordings: a joint-state stream of several pointing movements, as a person
+//! doing the bar-pointing experiment would produce it, with the ground truth of each one.
+//!
+//! For each start posture `P_k` of the scenario the stream holds, in order:
+//!
+//! ```text
+//!   rest at P_k (rest_before) | DOC-optimal pointing movement P_k -> bar, weights w_k
+//!   | rest on the bar (rest_on_bar) | minimum-jerk return to P_{k+1} (P_1 after the last)
+//! ```
+//!
+//! and ends with `final_rest` seconds at `P_1`. The pointing movements are optima of the
+//! arm DOC ([`crate::arm::ArmDoc`], solved by [`crate::ioc::synth::solve`]), so that the
+//! identification has exact weights to find; the returns are minimum-jerk joint movements
+//! `q(s) = q_a + (q_b - q_a)(10 s^3 - 15 s^4 + 6 s^5)`, which end away from the bar and must
+//! be rejected as not pointing. The stream is sampled at `rate_hz` on a uniform grid,
+//! seeded Gaussian noise of `noise_deg` is added to both angles, and a third joint is held
+//! constant (to exercise the mapping of joints by name).
+//!
+//! - this module: [`RecordingSettings`] (the scenario, `config/recording.yaml`) and
+//!   [`RecordingError`];
+//! - [`timeline`]: [`build`] and the [`Recording`] it returns;
+//! - [`output`]: `JointState` messages, the rosbag2 MCAP file and the ground truth JSON;
+//! - [`cli`]: `rioc synth-bag`.
+
+pub mod cli;
+pub mod output;
+pub mod timeline;
+
+pub use output::{Truth, TruthMovement};
+pub use timeline::{build, MovementKind, Phase, Recording};
+
+use crate::arm::{CostTerm, NUM_COSTS};
+use crate::ioc::synth::SynthError;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Why a recording could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordingError {
+    #[error("recording setting `{field}`: {reason}")]
+    BadSetting { field: String, reason: String },
+    #[error("movement {index} (start posture {start:?}): {source}")]
+    Doc {
+        index: usize,
+        start: [f64; 2],
+        #[source]
+        source: SynthError,
+    },
+    #[error("noise: {0}")]
+    Noise(#[source] SynthError),
+    #[error("time stamp {seconds} s does not fit a ROS time")]
+    Stamp { seconds: f64 },
+    #[error("writing the bag: {0}")]
+    Bag(#[from] crate::bag::BagError),
+}
+
+/// The joint held constant besides shoulder and elbow.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ExtraJoint {
+    pub name: String,
+    /// Its constant angle (rad).
+    pub position: f64,
+}
+
+impl Default for ExtraJoint {
+    fn default() -> Self {
+        Self {
+            name: "wrist".into(),
+            position: 0.3,
+        }
+    }
+}
+
+/// One pointing movement of the scenario and the return that follows it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointingSpec {
+    /// Start posture `(shoulder, elbow)` (rad), strictly inside the joint limits, with the
+    /// fingertip at least `min_start_clearance` from the bar.
+    pub start: [f64; 2],
+    /// Duration of the DOC pointing movement (s).
+    pub duration: f64,
+    /// Cost name -> weight; names from the DOC's seven terms, missing ones are 0, the
+    /// weights must sum to 1.
+    pub weights: BTreeMap<String, f64>,
+    /// Duration of the minimum-jerk return to the next start posture (s).
+    pub return_duration: f64,
+}
+
+impl PointingSpec {
+    /// The weights in the order of [`CostTerm::ALL`]; errors name the bad entry.
+    pub fn weight_vector(&self, index: usize) -> Result<[f64; NUM_COSTS], RecordingError> {
+        let field = |name: &str| format!("movements[{index}].weights.{name}");
+        let mut w = [0.0; NUM_COSTS];
+        for (name, &value) in &self.weights {
+            let k = CostTerm::from_name(name).ok_or_else(|| RecordingError::BadSetting {
+                field: field(name),
+                reason: format!(
+                    "unknown cost name; known: {}",
+                    CostTerm::ALL.map(|k| k.name()).join(", ")
+                ),
+            })?;
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(RecordingError::BadSetting {
+                    field: field(name),
+                    reason: format!("must be finite and >= 0, got {value}"),
+                });
+            }
+            w[k.index()] = value;
+        }
+        let sum: f64 = w.iter().sum();
+        if (sum - 1.0).abs() > 1e-9 {
+            return Err(RecordingError::BadSetting {
+                field: format!("movements[{index}].weights"),
+                reason: format!("must sum to 1, they sum to {sum}"),
+            });
+        }
+        Ok(w)
+    }
+}
+
+/// The scenario of a recording. Defaults are those of `config/recording.yaml` (the bundled
+/// recording `bags/pointing.mcap`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RecordingSettings {
+    /// Sampling rate of the joint states (Hz).
+    pub rate_hz: f64,
+    /// Standard deviation of the Gaussian noise on each angle (degrees).
+    pub noise_deg: f64,
+    /// Seed of the noise.
+    pub seed: u64,
+    /// x of the vertical bar the pointing movements end on (m).
+    pub bar_x: f64,
+    /// DOC grid intervals N of the generated pointing movements.
+    pub nodes: usize,
+    /// Header stamp of the first message (s since the epoch).
+    pub start_time: f64,
+    /// Rest at each start posture before its pointing movement (s).
+    pub rest_before: f64,
+    /// Rest on the bar after each pointing movement (s).
+    pub rest_on_bar: f64,
+    /// Rest at the end of the stream (s).
+    pub final_rest: f64,
+    /// Smallest allowed distance between a start posture's fingertip x and the bar (m), so
+    /// that no return movement ends on the bar.
+    pub min_start_clearance: f64,
+    /// Names of the shoulder and elbow joints.
+    pub joint_names: [String; 2],
+    /// A third joint held constant; messages carry `[shoulder, extra, elbow]`.
+    pub extra_joint: Option<ExtraJoint>,
+    /// Also write joint velocities (those of the noise-free movement); otherwise the
+    /// velocity array is empty, as from a motion-capture system.
+    pub velocities: bool,
+    /// Header frame id of the messages.
+    pub frame_id: String,
+    /// Topic of the joint states.
+    pub topic: String,
+    /// The pointing movements, in order.
+    pub movements: Vec<PointingSpec>,
+}
+
+fn default_movements() -> Vec<PointingSpec> {
+    // Weights in the order of `CostTerm::ALL`: joint_velocity, joint_acceleration,
+    // distance_to_bar, ee_velocity, ee_acceleration, torque, power.
+    let spec = |start, duration, w: [f64; NUM_COSTS]| PointingSpec {
+        start,
+        duration,
+        weights: CostTerm::ALL
+            .iter()
+            .map(|k| (k.name().to_string(), w[k.index()]))
+            .collect(),
+        return_duration: 1.0,
+    };
+    vec![
+        // P1: arm hanging down.
+        spec([-1.4, 0.2], 1.0, [0.05, 0.3, 0.05, 0.1, 0.2, 0.2, 0.1]),
+        // P2: hand near the hip, elbow half flexed.
+        spec([-1.5, 1.0], 1.1, [0.2, 0.1, 0.1, 0.2, 0.1, 0.2, 0.1]),
+        // P3: hand in front of the shoulder, elbow strongly flexed.
+        spec([-0.3, 2.2], 1.2, [0.1, 0.2, 0.05, 0.05, 0.3, 0.2, 0.1]),
+        // P4: hand up near the head.
+        spec([0.4, 1.8], 1.3, [0.15, 0.15, 0.1, 0.1, 0.15, 0.3, 0.05]),
+        // P5: hand at waist height, close to the bar's side of the body.
+        spec([-1.2, 1.9], 0.9, [0.1, 0.25, 0.15, 0.15, 0.1, 0.15, 0.1]),
+    ]
+}
+
+impl Default for RecordingSettings {
+    fn default() -> Self {
+        Self {
+            rate_hz: 100.0,
+            noise_deg: 0.5,
+            seed: 1,
+            bar_x: 0.55,
+            nodes: 50,
+            // 2025-01-01T00:00:00Z.
+            start_time: 1_735_689_600.0,
+            rest_before: 1.0,
+            rest_on_bar: 1.0,
+            final_rest: 1.0,
+            min_start_clearance: 0.1,
+            joint_names: ["shoulder".into(), "elbow".into()],
+            extra_joint: Some(ExtraJoint::default()),
+            velocities: false,
+            frame_id: String::new(),
+            topic: "/joint_states".into(),
+            movements: default_movements(),
+        }
+    }
+}
+
+impl RecordingSettings {
+    /// Checks every field that does not need the arm model (see [`build`] for postures);
+    /// the error names the first bad one.
+    pub fn validate(&self) -> Result<(), RecordingError> {
+        let bad = |field: &str, reason: String| {
+            Err(RecordingError::BadSetting {
+                field: field.to_string(),
+                reason,
+            })
+        };
+        let positive = [
+            ("rate_hz", self.rate_hz),
+            ("bar_x", self.bar_x),
+            ("start_time", self.start_time),
+        ];
+        for (field, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(field, format!("must be finite and > 0, got {v}"));
+            }
+        }
+        let non_negative = [
+            ("noise_deg", self.noise_deg),
+            ("rest_before", self.rest_before),
+            ("rest_on_bar", self.rest_on_bar),
+            ("final_rest", self.final_rest),
+            ("min_start_clearance", self.min_start_clearance),
+        ];
+        for (field, v) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(field, format!("must be finite and >= 0, got {v}"));
+            }
+        }
+        if self.nodes < 2 {
+            return bad("nodes", format!("must be >= 2, got {}", self.nodes));
+        }
+        let mut names: Vec<&str> = self.joint_names.iter().map(String::as_str).collect();
+        if let Some(extra) = &self.extra_joint {
+            if !extra.position.is_finite() {
+                return bad("extra_joint.position", "must be finite".into());
+            }
+            names.push(&extra.name);
+        }
+        if names.iter().any(|n| n.trim().is_empty()) {
+            return bad("joint_names", format!("names must not be empty: {names:?}"));
+        }
+        if (1..names.len()).any(|i| names[..i].contains(&names[i])) {
+            return bad("joint_names", format!("names must differ: {names:?}"));
+        }
+        if !self.topic.starts_with('/') || self.topic.len() < 2 {
+            return bad(
+                "topic",
+                format!("must be an absolute topic name, got {:?}", self.topic),
+            );
+        }
+        if self.movements.is_empty() {
+            return bad(
+                "movements",
+                "at least one pointing movement is needed".into(),
+            );
+        }
+        for (i, m) in self.movements.iter().enumerate() {
+            if !m.start.iter().all(|v| v.is_finite()) {
+                return bad(
+                    &format!("movements[{i}].start"),
+                    format!("must be finite, got {:?}", m.start),
+                );
+            }
+            for (name, v) in [
+                ("duration", m.duration),
+                ("return_duration", m.return_duration),
+            ] {
+                if !(v.is_finite() && v > 0.0) {
+                    return bad(
+                        &format!("movements[{i}].{name}"),
+                        format!("must be finite and > 0, got {v}"),
+                    );
+                }
+            }
+            m.weight_vector(i)?;
+        }
+        let total = timeline::total_duration(self);
+        if total * self.rate_hz > crate::ioc::synth::MAX_SAMPLES as f64 {
+            return bad(
+                "rate_hz",
+                format!("{total} s at {} Hz gives too many samples", self.rate_hz),
+            );
+        }
+        Ok(())
+    }
+
+    /// Reads a scenario from YAML (fields as [`RecordingSettings`], defaults for the others).
+    pub fn from_yaml_str(text: &str) -> Result<Self, RecordingError> {
+        let s: Self = serde_yaml::from_str(text).map_err(|e| RecordingError::BadSetting {
+            field: "(file)".into(),
+            reason: e.to_string(),
+        })?;
+        s.validate()?;
+        Ok(s)
+    }
+}
