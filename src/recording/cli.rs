@@ -26,10 +26,10 @@ pub struct SynthBagArgs {
     #[arg(long)]
     pub seed: Option<u64>,
     /// Sampling rate in Hz (default: the scenario's, 100).
-    #[arg(long, value_parser = parse_positive)]
+    #[arg(long, value_parser = parse_positive, allow_hyphen_values = true)]
     pub rate: Option<f64>,
     /// Standard deviation of the noise on each angle, degrees (default: the scenario's, 0.5).
-    #[arg(long, value_parser = parse_nonnegative)]
+    #[arg(long, value_parser = parse_nonnegative, allow_hyphen_values = true)]
     pub noise_deg: Option<f64>,
 }
 

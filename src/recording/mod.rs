@@ -182,7 +182,7 @@ fn default_movements() -> Vec<PointingSpec> {
         spec([-0.3, 2.2], 1.2, [0.1, 0.2, 0.05, 0.05, 0.3, 0.2, 0.1]),
         // P4: hand up near the head.
         spec([0.4, 1.8], 1.3, [0.15, 0.15, 0.1, 0.1, 0.15, 0.3, 0.05]),
-        // P5: hand at waist height, close to the bar's side of the body.
+        // P5: hand at waist height, in front of the body.
         spec([-1.2, 1.9], 0.9, [0.1, 0.25, 0.15, 0.15, 0.1, 0.15, 0.1]),
     ]
 }

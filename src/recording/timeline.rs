@@ -41,11 +41,18 @@ pub struct Phase {
 }
 
 impl Phase {
-    /// Joint angles and velocities at time `t` (clamped to the phase).
+    /// Joint angles and velocities at time `t` (clamped to the phase; exactly the final
+    /// state from `end` on, so that the next phase starts where this one ends).
     pub fn state(&self, t: f64) -> ([f64; 2], [f64; 2]) {
         let tau = (t - self.start).clamp(0.0, self.end - self.start);
+        let at_end = t >= self.end;
         match &self.motion {
             Motion::Hold(q) => (*q, [0.0; 2]),
+            Motion::Doc { trajectory, .. } if at_end => (
+                trajectory.q.last().copied().unwrap_or([f64::NAN; 2]),
+                trajectory.dq.last().copied().unwrap_or([f64::NAN; 2]),
+            ),
+            Motion::MinJerk { to, .. } if at_end => (*to, [0.0; 2]),
             Motion::Doc { trajectory, .. } => (
                 synth::interpolate(&trajectory.q, trajectory.dt, tau),
                 synth::interpolate(&trajectory.dq, trajectory.dt, tau),
@@ -143,13 +150,16 @@ pub fn build(
     }
     let mut phases = Vec::new();
     let mut t = 0.0;
+    // Phase boundaries are kept on whole nanoseconds, so that sums of durations such as
+    // 9.1 + 1.2 give 10.3 and not 10.299999999999999.
     let mut push = |duration: f64, motion: Motion| {
+        let end = ((t + duration) * 1e9).round() / 1e9;
         phases.push(Phase {
             start: t,
-            end: t + duration,
+            end,
             motion,
         });
-        t += duration;
+        t = end;
     };
     let count = settings.movements.len();
     for (i, m) in settings.movements.iter().enumerate() {

@@ -1,0 +1,192 @@
+//! End to end: `rioc replay bags/pointing.mcap` (the README's first command) finds exactly
+//! the bundled recording's movements and identifies the pointing ones.
+//!
+//! What "weights close to the truth" can mean at 0.5 deg of noise. From one movement the
+//! seven weights are not identifiable individually: the Riemannian Jacobian has
+//! sigma_min / sigma_max ~ 1e-4 and the reported standard deviations of the weights are
+//! ~0.1 to ~10, and the recovered weight vectors differ from the true ones by an L1
+//! distance of ~0.5 to ~1.2 (printed), no closer than the uniform weights are. What the
+//! weights do determine is the movement: the DOC at the identified weights, from the true
+//! start posture over the true duration, is compared with the true noise-free movement.
+//! Measured on this bag (seed 1): 0.24 to 0.66 deg RMSE, mean 0.40 deg; on seeds 2 and 3
+//! the worst movement is 0.88 deg and the means 0.39 and 0.34 deg. The uniform weights give
+//! 0.18 to 3.3 deg (sum over the movements 5.1 deg vs 2.0 deg). Part of the error is the
+//! segmentation: the detected onset/offset lie 0 to 60 ms outside the true ones (the
+//! centred speed window), so the DOC is fitted to a slightly different rest-to-rest
+//! movement. The same identification on the true windows of the same noisy samples is
+//! printed for comparison (seed 1: 0.13 to 0.29 deg; seeds 1 to 3: 0.04 to 0.55 deg).
+
+use rioc::arm::{ArmConfig, CostTerm, DocSpec, NUM_COSTS};
+use rioc::ioc::{identify, synth, IocSettings, Method, Observation};
+use rioc::recording::{build, MovementKind, Truth, TruthMovement};
+use rioc::report::{Report, SegmentStatus};
+use std::path::PathBuf;
+use std::process::Command;
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn config() -> ArmConfig {
+    ArmConfig::load(&repo().join("config/arm.yaml")).expect("config/arm.yaml loads")
+}
+
+/// RMSE (deg) between the DOC optimum at `w` from the movement's true start over its true
+/// duration and the true noise-free samples `q_true` of the movement (times from 0).
+fn movement_error(
+    cfg: &ArmConfig,
+    m: &TruthMovement,
+    w: [f64; NUM_COSTS],
+    t: &[f64],
+    q_true: &[[f64; 2]],
+) -> f64 {
+    let ipm = IocSettings::default().ipm;
+    let spec = DocSpec {
+        q_init: m.q_start,
+        bar_x: 0.55,
+        duration: m.end - m.start,
+        nodes: 50,
+        weights: w,
+        final_rest: true,
+    };
+    let traj = synth::solve(cfg, &spec, &ipm).expect("DOC at the identified weights");
+    let mut sum = 0.0;
+    for (ti, q) in t.iter().zip(q_true) {
+        let p = synth::interpolate(&traj.q, traj.dt, ti - m.start);
+        sum += (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
+    }
+    (sum / (2 * t.len()) as f64).sqrt().to_degrees()
+}
+
+#[test]
+fn replaying_the_bundled_bag_identifies_each_pointing_movement() {
+    let dir = std::env::temp_dir().join(format!("rioc_recording_replay_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("scratch");
+    let report_path = dir.join("report.json");
+    let out = Command::new(env!("CARGO_BIN_EXE_rioc"))
+        .current_dir(repo())
+        .args(["replay", "bags/pointing.mcap", "--report"])
+        .arg(&report_path)
+        .output()
+        .expect("run rioc replay");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "stdout {stdout}\nstderr {stderr}");
+    print!("{stdout}");
+    assert!(
+        stdout.contains("2151 messages (0 dropped), 10 segments: 5 identified"),
+        "{stdout}"
+    );
+    let report: Report =
+        serde_json::from_str(&std::fs::read_to_string(&report_path).expect("report"))
+            .expect("json");
+    let truth: Truth = serde_json::from_str(
+        &std::fs::read_to_string(repo().join("bags/truth.json")).expect("truth"),
+    )
+    .expect("truth parses");
+    let cfg = config();
+    let rec = build(&cfg, &IocSettings::default().ipm, &truth.scenario).expect("regenerate");
+
+    // Exactly the recorded movements, in order, rejected returns included.
+    assert_eq!(report.segments.len(), truth.movements.len());
+    let (mut errors, mut uniform_errors) = (Vec::new(), Vec::new());
+    for (seg, m) in report.segments.iter().zip(&truth.movements) {
+        assert_eq!(seg.id, m.id);
+        let (ds, de) = (seg.start - m.start, seg.end - m.end);
+        assert!(
+            ds.abs() <= 0.1 && de.abs() <= 0.1,
+            "movement {}: onset {ds:+.3} s, end {de:+.3} s",
+            m.id
+        );
+        if m.kind == MovementKind::Return {
+            assert_eq!(seg.status, SegmentStatus::Rejected, "movement {}", m.id);
+            assert!(seg.reason.contains("from the bar"), "{}", seg.reason);
+            assert!(seg.weights.is_empty());
+            continue;
+        }
+        assert!(
+            matches!(
+                seg.status,
+                SegmentStatus::Converged | SegmentStatus::MaxIterations
+            ),
+            "movement {}: {:?} {}",
+            m.id,
+            seg.status,
+            seg.reason
+        );
+        let w: [f64; NUM_COSTS] = std::array::from_fn(|i| seg.weights[CostTerm::ALL[i].name()]);
+        let w_true: [f64; NUM_COSTS] = std::array::from_fn(|i| m.weights[CostTerm::ALL[i].name()]);
+        assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+        assert!(w.iter().all(|v| (0.0..=1.0).contains(v)));
+        // The fit is at the noise level (0.5 deg on the samples, fewer on the grid nodes
+        // and a little misfit from the segment boundaries).
+        let rmse = seg.rmse_deg.expect("rmse");
+        assert!(
+            (0.25..1.0).contains(&rmse),
+            "movement {}: rmse {rmse} deg",
+            m.id
+        );
+        let idx: Vec<usize> = (0..rec.t.len())
+            .filter(|&k| rec.t[k] >= m.start - 1e-9 && rec.t[k] <= m.end + 1e-9)
+            .collect();
+        let t: Vec<f64> = idx.iter().map(|&k| rec.t[k]).collect();
+        let q: Vec<[f64; 2]> = idx.iter().map(|&k| rec.q_true[k]).collect();
+        let e = movement_error(&cfg, m, w, &t, &q);
+        let e_uniform = movement_error(&cfg, m, [1.0 / NUM_COSTS as f64; NUM_COSTS], &t, &q);
+        let l1: f64 = w.iter().zip(&w_true).map(|(a, b)| (a - b).abs()).sum();
+        let l1_uniform: f64 = w_true
+            .iter()
+            .map(|b| (b - 1.0 / NUM_COSTS as f64).abs())
+            .sum();
+        println!(
+            "movement {}: onset {ds:+.3} s, end {de:+.3} s, fit rmse {rmse:.3} deg; movement \
+             error {e:.3} deg (uniform weights {e_uniform:.3}); |w - w_true|_1 {l1:.3} \
+             (uniform {l1_uniform:.3})\n  w_true {w_true:.3?}\n  w_hat  {w:.3?}\n  std    {:.3?}",
+            m.id,
+            CostTerm::ALL.map(|k| seg.weight_std[k.name()]),
+        );
+        errors.push(e);
+        uniform_errors.push(e_uniform);
+
+        // For comparison: the same identification on the true window of the same samples.
+        let obs = Observation {
+            t: idx.iter().map(|&k| rec.t[k]).collect(),
+            q: idx.iter().map(|&k| rec.q[k]).collect(),
+        };
+        let exact = identify(
+            &cfg,
+            &IocSettings::default(),
+            &obs,
+            truth.bar_x,
+            Method::Rioc,
+        );
+        let r = &exact.report;
+        let w_exact: [f64; NUM_COSTS] = std::array::from_fn(|i| r.weights[CostTerm::ALL[i].name()]);
+        let rmse_exact = r.rmse_deg.expect("rmse");
+        assert!(
+            (0.25..0.75).contains(&rmse_exact),
+            "true window: rmse {rmse_exact} deg"
+        );
+        println!(
+            "  on the true window: fit rmse {rmse_exact:.3} deg, movement error {:.3} deg, \
+             |w - w_true|_1 {:.3}",
+            movement_error(&cfg, m, w_exact, &t, &q),
+            w_exact
+                .iter()
+                .zip(&w_true)
+                .map(|(a, b)| (a - b).abs())
+                .sum::<f64>()
+        );
+    }
+    let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+    let worst = errors.iter().copied().fold(0.0, f64::max);
+    println!(
+        "movement error at the identified weights: mean {mean:.3} deg, worst {worst:.3} deg; \
+         uniform weights: sum {:.3} deg vs {:.3} deg",
+        uniform_errors.iter().sum::<f64>(),
+        errors.iter().sum::<f64>()
+    );
+    assert!(worst < 1.0, "worst movement error {worst} deg");
+    assert!(mean < 0.6, "mean movement error {mean} deg");
+    assert!(errors.iter().sum::<f64>() < uniform_errors.iter().sum::<f64>());
+}
