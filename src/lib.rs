@@ -16,6 +16,7 @@
 
 pub mod arm;
 pub mod bag;
+pub mod bench;
 pub mod cli;
 pub mod config;
 pub mod ioc;

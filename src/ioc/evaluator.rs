@@ -67,10 +67,13 @@ impl DocEvaluator {
                 q_obs.len()
             )));
         }
-        if !bar_x.is_finite() {
+        let reach = cfg.arm.l1 + cfg.arm.l2;
+        if !(bar_x.is_finite() && bar_x.abs() < reach) {
             return Err(IocError::BadSetting {
                 field: "bar_x",
-                reason: format!("must be finite, got {bar_x}"),
+                reason: format!(
+                    "{bar_x} m is not within the arm's reach (|bar_x| < l1 + l2 = {reach} m)"
+                ),
             });
         }
         let spec = DocSpec {
@@ -150,6 +153,13 @@ impl DocEvaluator {
             }
         }
         Err(IocError::DocFailed { weights: w, status })
+    }
+
+    /// Drops the last solution: the next solve starts cold (from the observed trajectory,
+    /// then the DOC's default guess). Used at the start of each multistart run so that a
+    /// start does not inherit the local DOC optimum (branch) found by the previous one.
+    pub fn forget_last(&mut self) {
+        self.last = None;
     }
 
     /// Makes `sol` (a solution at `gamma`) the last solution, e.g. to resume from the best

@@ -12,7 +12,7 @@
 //! [`Method::Rioc`] (paper section IV) solves it by projected Levenberg-Marquardt with the
 //! Riemannian Jacobian `dq/dgamma` of the DOC optimum ([`sensitivity`]), started from the
 //! simplex centre and from an inverse-KKT estimate ([`inverse_kkt`]); [`Method::Bilevel`]
-//! is the derivative-free baseline (`bilevel`, written on branch `ident`). Both run on the
+//! is the derivative-free baseline ([`bilevel`]). Both run on the
 //! same [`DocEvaluator`] (same DOC, warm starts, objective and budgets) and are summarised
 //! by the same code ([`summarize`]): weights, Gauss-Newton standard deviations
 //! ([`uncertainty`]), RMSE and the singular values of the Jacobian at the final point.
@@ -26,6 +26,7 @@ pub mod bilevel;
 pub mod csv;
 pub mod evaluator;
 pub mod inverse_kkt;
+pub mod null_space;
 pub mod resample;
 pub mod rioc;
 pub mod sensitivity;
@@ -34,8 +35,9 @@ pub mod synth;
 pub mod uncertainty;
 
 pub use evaluator::DocEvaluator;
+pub use null_space::{null_space_jacobian, NullSpaceJacobian};
 pub use resample::resample;
-pub use sensitivity::{null_space_jacobian, NullSpaceJacobian, RiemannianJacobian, Sensitivity};
+pub use sensitivity::{RiemannianJacobian, Sensitivity};
 
 use crate::arm::{ArmConfig, CostTerm, DocError, NUM_COSTS};
 use crate::ipm::{IpmError, IpmSettings, SolveStatus};
@@ -89,7 +91,9 @@ pub struct IocSettings {
     /// Barrier parameter of warm-started DOC solves (the previous solution is close).
     pub warm_start_mu: f64,
     /// The DOC solver (default: `IpmSettings` with `tol` 1e-10, so that the DOC optimum,
-    /// hence F and its Jacobian, are accurate well below the angles' noise).
+    /// hence F and its Jacobian, are accurate well below the angles' noise, and `max_iter`
+    /// 500: a cold DOC solve takes 10-60 iterations, one that needs more is hopeless and
+    /// should not eat the identification's time budget).
     pub ipm: IpmSettings,
 }
 
@@ -109,6 +113,7 @@ impl Default for IocSettings {
             warm_start_mu: 1e-6,
             ipm: IpmSettings {
                 tol: 1e-10,
+                max_iter: 500,
                 ..IpmSettings::default()
             },
         }
@@ -254,11 +259,7 @@ pub fn identify(
     let end = obs.t.last().copied().unwrap_or(0.0);
     let mut evaluator = match DocEvaluator::from_observation(cfg, settings, obs, bar_x) {
         Ok(ev) => ev,
-        Err(e) => {
-            let mut id = Identification::failed(method, start, end, e.to_string());
-            id.report.solve_time_s = 0.0;
-            return id;
-        }
+        Err(e) => return Identification::failed(method, start, end, e.to_string()),
     };
     let outer = match method {
         Method::Rioc => rioc::run(&mut evaluator, settings),
@@ -285,7 +286,8 @@ pub fn summarize(
     let at_gamma = evaluator.last_gamma() == Some(outer.gamma);
     let solved = at_gamma || (outer.objective.is_finite() && evaluator.solve(&outer.gamma).is_ok());
     if solved {
-        let w = weights_from_gamma(&outer.gamma);
+        // w_7 = 1 - sum gamma may round to -1e-17 on the simplex face.
+        let w = weights_from_gamma(&outer.gamma).map(|v| v.max(0.0));
         id.report.weights = named(&w);
         id.objective = evaluator.last_objective();
         let nodes = evaluator.q_obs().len();
