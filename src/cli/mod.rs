@@ -1,6 +1,6 @@
 //! Command-line front ends of the `rioc` binary, one module per subcommand: `rioc doc`,
-//! `rioc identify`, `rioc synth` and `rioc bench ioc`. Each command is a clap `Args` struct and a `run` function; the binary
-//! (src/main.rs) only dispatches.
+//! `rioc identify`, `rioc synth` and `rioc bench ioc`. Each command is a clap `Args` struct
+//! and a `run` function; the binary (src/main.rs) only dispatches.
 
 pub mod args;
 pub mod bench;
@@ -20,17 +20,8 @@ pub const DEFAULT_CONFIG: &str = "config/arm.yaml";
 /// (optional section `ioc`, fields as [`IocSettings`], defaults for what is missing) from
 /// one YAML configuration file.
 pub fn load_config(path: &Path) -> anyhow::Result<(ArmConfig, IocSettings)> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read config file {}", path.display()))?;
-    let cfg = ArmConfig::from_yaml_str(&text)
-        .with_context(|| format!("config file {}", path.display()))?;
-    let doc: serde_yaml::Value = serde_yaml::from_str(&text)
-        .with_context(|| format!("config file {}: not valid YAML", path.display()))?;
-    let settings = match doc.get("ioc") {
-        Some(section) => serde_yaml::from_value::<IocSettings>(section.clone())
-            .with_context(|| format!("config file {}: section `ioc`", path.display()))?,
-        None => IocSettings::default(),
-    };
+    let cfg = ArmConfig::load(path)?;
+    let settings: IocSettings = crate::config::load_section(path, "ioc")?;
     settings
         .validate()
         .with_context(|| format!("config file {}: section `ioc`", path.display()))?;
@@ -100,8 +91,12 @@ mod tests {
     fn number_lists_are_checked() {
         assert_eq!(parse_numbers::<2>("-1.4, 0.2"), Ok([-1.4, 0.2]));
         assert!(parse_numbers::<2>("1").unwrap_err().contains("expected 2"));
-        assert!(parse_numbers::<2>("1,x").unwrap_err().contains("value 2 (`x`)"));
-        assert!(parse_numbers::<2>("1,nan").unwrap_err().contains("not finite"));
+        assert!(parse_numbers::<2>("1,x")
+            .unwrap_err()
+            .contains("value 2 (`x`)"));
+        assert!(parse_numbers::<2>("1,nan")
+            .unwrap_err()
+            .contains("not finite"));
         assert!(parse_positive("0").unwrap_err().contains("> 0"));
         assert!(parse_nonnegative("-1").unwrap_err().contains(">= 0"));
         assert_eq!(parse_nonnegative("0.5"), Ok(0.5));
