@@ -58,50 +58,20 @@ pub enum TipOrder {
     Acceleration,
 }
 
-/// Per-link `w(omega, alpha)` of a tip quantity and its nonzero derivatives.
-struct LinkForm {
-    w: Vector2<f64>,
-    w_omega: Vector2<f64>,
-    w_omega2: Vector2<f64>,
-    w_alpha: Vector2<f64>,
-}
-
 impl TipOrder {
-    #[inline(always)]
-    fn link_form(self, omega: f64, alpha: f64) -> LinkForm {
-        let zero = Vector2::zeros();
+    /// Number of variable types `(q, dq, a)` the quantity depends on.
+    fn derivative_types(self) -> usize {
         match self {
-            TipOrder::Position => LinkForm {
-                w: Vector2::new(1.0, 0.0),
-                w_omega: zero,
-                w_omega2: zero,
-                w_alpha: zero,
-            },
-            TipOrder::Velocity => LinkForm {
-                w: Vector2::new(0.0, omega),
-                w_omega: Vector2::new(0.0, 1.0),
-                w_omega2: zero,
-                w_alpha: zero,
-            },
-            TipOrder::Acceleration => LinkForm {
-                w: Vector2::new(-omega * omega, alpha),
-                w_omega: Vector2::new(-2.0 * omega, 0.0),
-                w_omega2: Vector2::new(-2.0, 0.0),
-                w_alpha: Vector2::new(0.0, 1.0),
-            },
+            TipOrder::Position => 1,
+            TipOrder::Velocity => 2,
+            TipOrder::Acceleration => 3,
         }
     }
 }
 
-/// `S v`: rotation of v by +90 degrees (`dR/dtheta = R S`).
-fn perp(v: Vector2<f64>) -> Vector2<f64> {
-    Vector2::new(-v.y, v.x)
-}
-
-/// `R(theta) v` with `R` given by (cos, sin).
-fn rotate(c: f64, s: f64, v: Vector2<f64>) -> Vector2<f64> {
-    Vector2::new(c * v.x - s * v.y, s * v.x + c * v.y)
-}
+// The link forms w are (1, 0), (0, omega) and (-omega^2, alpha); with `S` the +90 degree
+// rotation (`dR/dtheta = R S`) the derivatives below are `l R S w`, `l R dw/domega`,
+// `l R dw/dalpha`, written out so that no work goes into the structural zeros.
 
 /// The arm as an immutable model: the parameters folded into the constants of `M`, `c`, `G`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -164,12 +134,23 @@ impl ArmModel {
         let links = [(p.c1, p.s1, self.params.l1), (p.c12, p.s12, self.params.l2)];
         let mut v = Vector2::zeros();
         for (j, &(c, s, l)) in links.iter().enumerate() {
-            v += l * rotate(c, s, order.link_form(omega[j], alpha[j]).w);
+            v += l * match order {
+                TipOrder::Position => Vector2::new(c, s),
+                TipOrder::Velocity => Vector2::new(-(s * omega[j]), c * omega[j]),
+                TipOrder::Acceleration => {
+                    let wx = -omega[j] * omega[j];
+                    Vector2::new(c * wx - s * alpha[j], s * wx + c * alpha[j])
+                }
+            };
         }
         v
     }
 
     /// A tip quantity and its 2 x 6 Jacobian with respect to `z = (q, dq, a)`.
+    ///
+    /// Written out per order so that no work is spent on the structural zeros of the link
+    /// forms; the nonzero entries are computed with exactly the operations of the generic
+    /// form `l R(theta) w` (see the module documentation).
     #[inline(always)]
     pub fn tip_jacobian(
         &self,
@@ -181,30 +162,51 @@ impl ArmModel {
         let omega = [dq[0], dq[0] + dq[1]];
         let alpha = [a[0], a[0] + a[1]];
         let links = [(p.c1, p.s1, self.params.l1), (p.c12, p.s12, self.params.l2)];
-        let mut v = Vector2::zeros();
-        let mut jac = Matrix2x6::zeros();
+        // Per link: the value and its derivatives in (theta_j, omega_j, alpha_j).
+        let mut d = [[Vector2::zeros(); 4]; 2];
         for (j, &(c, s, l)) in links.iter().enumerate() {
-            let f = order.link_form(omega[j], alpha[j]);
-            v += l * rotate(c, s, f.w);
-            // Link-coordinate derivatives with respect to (theta_j, omega_j, alpha_j).
-            let dlink = [
-                l * rotate(c, s, perp(f.w)),
-                l * rotate(c, s, f.w_omega),
-                l * rotate(c, s, f.w_alpha),
-            ];
-            // theta_j = sum_{k <= j} q_k (and likewise omega, alpha): link j feeds the
-            // columns of joints k <= j.
-            for (t, d) in dlink.iter().enumerate() {
-                for k in 0..=j {
-                    let mut col = jac.column_mut(2 * t + k);
-                    col += *d;
+            d[j] = match order {
+                TipOrder::Position => [
+                    l * Vector2::new(c, s),
+                    l * Vector2::new(-s, c),
+                    Vector2::zeros(),
+                    Vector2::zeros(),
+                ],
+                TipOrder::Velocity => {
+                    let o = omega[j];
+                    [
+                        l * Vector2::new(-(s * o), c * o),
+                        l * Vector2::new(c * (-o), s * (-o)),
+                        l * Vector2::new(-s, c),
+                        Vector2::zeros(),
+                    ]
                 }
-            }
+                TipOrder::Acceleration => {
+                    let (o, al) = (omega[j], alpha[j]);
+                    let wx = -o * o;
+                    let wo = -2.0 * o;
+                    [
+                        l * Vector2::new(c * wx - s * al, s * wx + c * al),
+                        l * Vector2::new(c * (-al) - s * wx, s * (-al) + c * wx),
+                        l * Vector2::new(c * wo, s * wo),
+                        l * Vector2::new(-s, c),
+                    ]
+                }
+            };
         }
-        (v, jac)
+        let types = order.derivative_types();
+        let mut jac = Matrix2x6::zeros();
+        // theta_j = sum_{k <= j} q_k (and likewise omega, alpha): link 1 feeds the column
+        // of joint 1, link 2 those of both joints.
+        for t in 0..types {
+            jac.set_column(2 * t, &(d[0][t + 1] + d[1][t + 1]));
+            jac.set_column(2 * t + 1, &d[1][t + 1]);
+        }
+        (d[0][0] + d[1][0], jac)
     }
 
     /// Hessian (6 x 6, in `z = (q, dq, a)`) of `rho^T tip(z)` for a fixed 2-vector `rho`.
+    /// Only the blocks of the variables the order depends on are nonzero.
     #[inline(always)]
     pub fn tip_weighted_hessian(
         &self,
@@ -217,27 +219,38 @@ impl ArmModel {
         let omega = [dq[0], dq[0] + dq[1]];
         let alpha = [a[0], a[0] + a[1]];
         let links = [(p.c1, p.s1, self.params.l1), (p.c12, p.s12, self.params.l2)];
-        let mut h = Matrix6::zeros();
+        // (theta, omega, alpha) link Hessians; omega-alpha and alpha-alpha vanish.
+        let mut link = [[[0.0; 3]; 3]; 2];
         for (j, &(c, s, l)) in links.iter().enumerate() {
-            let f = order.link_form(omega[j], alpha[j]);
             // rho in the link frame: rho^T R w = u^T w.
             let u = Vector2::new(c * rho.x + s * rho.y, -s * rho.x + c * rho.y);
-            // (theta, omega, alpha) link Hessian; omega-alpha and alpha-alpha vanish.
-            let tt = -l * u.dot(&f.w);
-            let to = l * u.dot(&perp(f.w_omega));
-            let ta = l * u.dot(&perp(f.w_alpha));
-            let oo = l * u.dot(&f.w_omega2);
-            let link = [[tt, to, ta], [to, oo, 0.0], [ta, 0.0, 0.0]];
-            // Link 1 feeds joint 1 only; link 2 feeds both joints of every type.
-            for (t1, row) in link.iter().enumerate() {
-                for (t2, &v) in row.iter().enumerate() {
-                    h[(2 * t1, 2 * t2)] += v;
-                    if j == 1 {
-                        h[(2 * t1 + 1, 2 * t2)] += v;
-                        h[(2 * t1, 2 * t2 + 1)] += v;
-                        h[(2 * t1 + 1, 2 * t2 + 1)] += v;
-                    }
+            link[j] = match order {
+                TipOrder::Position => [[-l * u.x, 0.0, 0.0], [0.0; 3], [0.0; 3]],
+                TipOrder::Velocity => {
+                    let tt = -l * (u.y * omega[j]);
+                    let to = l * (-u.x);
+                    [[tt, to, 0.0], [to, 0.0, 0.0], [0.0; 3]]
                 }
+                TipOrder::Acceleration => {
+                    let o = omega[j];
+                    let tt = -l * (u.x * (-o * o) + u.y * alpha[j]);
+                    let to = l * (u.y * (-2.0 * o));
+                    let ta = l * (-u.x);
+                    let oo = l * (u.x * -2.0);
+                    [[tt, to, ta], [to, oo, 0.0], [ta, 0.0, 0.0]]
+                }
+            };
+        }
+        let types = order.derivative_types();
+        let mut h = Matrix6::zeros();
+        // Link 1 feeds joint 1 only; link 2 feeds both joints of every type.
+        for t1 in 0..types {
+            for t2 in 0..types {
+                let v2 = link[1][t1][t2];
+                h[(2 * t1, 2 * t2)] = link[0][t1][t2] + v2;
+                h[(2 * t1 + 1, 2 * t2)] = v2;
+                h[(2 * t1, 2 * t2 + 1)] = v2;
+                h[(2 * t1 + 1, 2 * t2 + 1)] = v2;
             }
         }
         h
