@@ -7,6 +7,11 @@
 //! pivot signs, is switched off: it would hide a wrong inertia from the IPM. The inertia is
 //! read off the signs of D; a zero, tiny or non-finite pivot counts as `zero` (and a pivot
 //! that stops faer's factorisation counts the remaining pivots as zero too).
+//!
+//! Known cost of not pivoting: a variable with a zero Hessian diagonal, no bounds and an
+//! elimination position before its constraint rows gives an exact zero pivot although K
+//! may have the right inertia; the IPM then adds `delta_w > 0` where IPOPT (with a
+//! pivoting solver) would not, which can cost iterations (HS006: 10 instead of 5).
 
 use super::{Inertia, KktError, KktMatrix, KktSolver};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
