@@ -12,10 +12,11 @@
 //! - [`bag`]: rosbag2 MCAP reading and writing.
 //! - [`segment`]: online segmentation of a joint stream into pointing movements.
 //! - [`node`]: the ROS 2 node and the pipeline it shares with the replay harness.
+//! - [`recording`]: synthetic multi-movement joint-state recordings (`rioc synth-bag`).
 
 pub mod arm;
-pub mod bench;
 pub mod bag;
+pub mod bench;
 pub mod cli;
 pub mod config;
 pub mod ioc;
@@ -26,5 +27,6 @@ pub mod nlp;
 pub mod node;
 pub mod plot;
 pub mod problems;
+pub mod recording;
 pub mod report;
 pub mod segment;
