@@ -36,6 +36,7 @@
 //! The time is linear in N. With rows this short (about 9 entries) the cost is loop
 //! overhead and latency, not arithmetic.
 
+use super::check_solve;
 use super::ordering::{defer_constraints, envelope_first, inverse, reverse_cuthill_mckee};
 use super::{Inertia, KktError, KktMatrix, KktSolver};
 
@@ -473,17 +474,7 @@ impl KktSolver for BandedLdlt {
     fn solve_in_place(&mut self, rhs: &mut [f64], nrhs: usize) -> Result<(), KktError> {
         let st = self.state.as_mut().ok_or(KktError::NotAnalyzed)?;
         let dim = st.dim;
-        if rhs.len() != nrhs * dim {
-            return Err(KktError::RhsLength {
-                got: rhs.len(),
-                expected: nrhs * dim,
-                nrhs,
-                dim,
-            });
-        }
-        if !st.factored {
-            return Err(KktError::NotFactored);
-        }
+        check_solve(dim, st.factored, rhs.len(), nrhs)?;
         if dim == 0 {
             return Ok(());
         }

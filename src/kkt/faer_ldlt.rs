@@ -13,7 +13,7 @@
 //! may have the right inertia; the IPM then adds `delta_w > 0` where IPOPT (with a
 //! pivoting solver) would not, which can cost iterations (HS006: 10 instead of 5).
 
-use super::{Inertia, KktError, KktMatrix, KktSolver};
+use super::{check_solve, Inertia, KktError, KktMatrix, KktSolver};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::ldlt::factor::{LdltParams, LdltRegularization};
 use faer::mat::MatMut;
@@ -330,17 +330,7 @@ impl KktSolver for FaerLdlt {
     fn solve_in_place(&mut self, rhs: &mut [f64], nrhs: usize) -> Result<(), KktError> {
         let st = self.state.as_mut().ok_or(KktError::NotAnalyzed)?;
         let dim = st.dim;
-        if rhs.len() != nrhs * dim {
-            return Err(KktError::RhsLength {
-                got: rhs.len(),
-                expected: nrhs * dim,
-                nrhs,
-                dim,
-            });
-        }
-        if !st.factored {
-            return Err(KktError::NotFactored);
-        }
+        check_solve(dim, st.factored, rhs.len(), nrhs)?;
         if nrhs == 0 {
             return Ok(());
         }

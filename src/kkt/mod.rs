@@ -77,6 +77,23 @@ pub fn make_solver(backend: KktBackend, ordering_available: bool) -> Box<dyn Kkt
     }
 }
 
+/// Checks the arguments of [`KktSolver::solve_in_place`] shared by every back end: `rhs`
+/// holds `nrhs` columns of length `dim`, and a usable factorisation exists.
+fn check_solve(dim: usize, factored: bool, rhs_len: usize, nrhs: usize) -> Result<(), KktError> {
+    if rhs_len != nrhs * dim {
+        return Err(KktError::RhsLength {
+            got: rhs_len,
+            expected: nrhs * dim,
+            nrhs,
+            dim,
+        });
+    }
+    if !factored {
+        return Err(KktError::NotFactored);
+    }
+    Ok(())
+}
+
 /// A linear solver for the quasi-definite KKT matrix. `Send` so that a solver workspace
 /// can move to another thread (e.g. a blocking task of the node).
 pub trait KktSolver: Send {
