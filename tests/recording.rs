@@ -7,7 +7,6 @@
 
 use rioc::arm::{ArmConfig, ArmModel};
 use rioc::bag::{list_topics, read_joint_states};
-use rioc::ioc::IocSettings;
 use rioc::recording::{build, MovementKind, Recording, RecordingSettings, Truth};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -27,8 +26,10 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
+/// Builds a recording with the DOC solver settings `rioc synth-bag` uses.
 fn make(settings: &RecordingSettings) -> Recording {
-    build(&config(), &IocSettings::default().ipm, settings).expect("recording builds")
+    let (cfg, ioc) = rioc::cli::load_config(&repo().join("config/arm.yaml")).expect("config");
+    build(&cfg, &ioc.ipm, settings).expect("recording builds")
 }
 
 fn python_check(bag: &Path, truth: &Path) -> serde_json::Value {

@@ -27,10 +27,6 @@ fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn config() -> ArmConfig {
-    ArmConfig::load(&repo().join("config/arm.yaml")).expect("config/arm.yaml loads")
-}
-
 /// RMSE (deg) between the DOC optimum at `w` from the movement's true start over its true
 /// duration and the true noise-free samples `q_true` of the movement (times from 0).
 fn movement_error(
@@ -84,8 +80,8 @@ fn replaying_the_bundled_bag_identifies_each_pointing_movement() {
         &std::fs::read_to_string(repo().join("bags/truth.json")).expect("truth"),
     )
     .expect("truth parses");
-    let cfg = config();
-    let rec = build(&cfg, &IocSettings::default().ipm, &truth.scenario).expect("regenerate");
+    let (cfg, ioc) = rioc::cli::load_config(&repo().join("config/arm.yaml")).expect("config");
+    let rec = build(&cfg, &ioc.ipm, &truth.scenario).expect("regenerate");
 
     // Exactly the recorded movements, in order, rejected returns included.
     assert_eq!(report.segments.len(), truth.movements.len());
