@@ -69,8 +69,16 @@ fn replaying_the_bundled_bag_identifies_each_pointing_movement() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "stdout {stdout}\nstderr {stderr}");
     print!("{stdout}");
-    for part in ["2151 messages (0 dropped)", "10 segments", "5 identified", "5 rejected"] {
-        assert!(stdout.contains(part), "{part:?} not in the summary:\n{stdout}");
+    for part in [
+        "2151 messages (0 dropped)",
+        "10 segments",
+        "5 identified",
+        "5 rejected",
+    ] {
+        assert!(
+            stdout.contains(part),
+            "{part:?} not in the summary:\n{stdout}"
+        );
     }
     let report: Report =
         serde_json::from_str(&std::fs::read_to_string(&report_path).expect("report"))
