@@ -384,6 +384,22 @@ fn bad_arguments_are_named() {
         ],
         &["--q-init", "expected 2"],
     );
+    // The optional `ioc` section of the config: unknown and bad fields are named.
+    let base_cfg = std::fs::read_to_string(config()).expect("config");
+    for (name, section, needle) in [
+        ("unknown.yaml", "ioc:\n  bogus_field: 1\n", "bogus_field"),
+        ("bad.yaml", "ioc:\n  nodes: 3\n", "nodes"),
+    ] {
+        let path = dir.join(name);
+        std::fs::write(&path, format!("{base_cfg}\n{section}")).expect("write config");
+        let path = path.to_str().expect("utf-8");
+        expect_error(
+            &[
+                "identify", "--config", path, "--input", input, "--bar-x", "0.55",
+            ],
+            &[name, "ioc", needle],
+        );
+    }
     // A start posture outside the joint limits is a DOC set-up error naming q_init.
     expect_error(
         &[

@@ -2,8 +2,11 @@
 //!
 //! Five start postures P1-P5 spread over the workspace, the bar at 0.55 m, weights chosen
 //! per posture, 0.5 deg of seeded Gaussian noise on the angles. Each movement is made by our
-//! DOC ([`crate::ioc::synth`]) and identified by both methods with the same settings; the
-//! table gives time, DOC solves, RMSE and weight error of each, and the time ratio.
+//! DOC ([`crate::ioc::synth`]) and identified by both methods with the same settings (the
+//! config's `ioc` section, with a DOC-solve budget large enough for the bilevel baseline to
+//! stop on its own convergence test); the table gives wall time, DOC solves, RMSE and
+//! weight error `|w - w_true|_1` of each, and the time ratio bilevel / RIOC. Times are wall
+//! clock of one run each, so they depend on the machine's load.
 
 use super::identify::{figure, write_report};
 use super::{load_config, parse_nonnegative, parse_positive, DEFAULT_CONFIG};
