@@ -12,19 +12,21 @@ use super::cost::{CostTerm, NUM_COSTS};
 /// Errors of loading or validating an arm configuration; every message names the field.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
-    #[error("cannot read arm config file {path}: {source}")]
+    // The I/O error is part of the message rather than a `source`, so that `{:#}` chains
+    // do not print it twice.
+    #[error("cannot read arm config file {path}: {error}")]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
     #[error("invalid arm config YAML: {0}")]
     Parse(#[from] serde_yaml::Error),
     #[error("invalid arm config field `{field}`: {reason}")]
     Invalid { field: String, reason: String },
-    #[error("in arm config file {path}: {source}")]
+    #[error("in arm config file {path}: {error}")]
     InFile {
         path: PathBuf,
-        source: Box<ConfigError>,
+        error: Box<ConfigError>,
     },
 }
 
@@ -238,13 +240,13 @@ impl ArmConfig {
 
     /// Reads and validates a configuration file; errors name the file.
     pub fn load(path: &Path) -> Result<ArmConfig, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        let text = std::fs::read_to_string(path).map_err(|error| ConfigError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         Self::from_yaml_str(&text).map_err(|e| ConfigError::InFile {
             path: path.to_path_buf(),
-            source: Box::new(e),
+            error: Box::new(e),
         })
     }
 }
