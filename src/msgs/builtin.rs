@@ -35,6 +35,39 @@ fn secs_to_nanos(value: f64) -> Result<i64, TimeError> {
     Ok(ns as i64)
 }
 
+/// The conversions shared by [`Time`] and [`Duration`], which have the same layout.
+macro_rules! sec_nanosec_conversions {
+    ($ty:ident) => {
+        impl $ty {
+            /// From nanoseconds (e.g. an MCAP log time); errors when the seconds overflow `i32`.
+            pub fn from_nanos(ns: i64) -> Result<Self, TimeError> {
+                let (sec, nanosec) = split_nanos(ns)?;
+                Ok(Self { sec, nanosec })
+            }
+
+            /// From seconds, rounded to the nearest nanosecond.
+            pub fn from_secs_f64(value: f64) -> Result<Self, TimeError> {
+                Self::from_nanos(secs_to_nanos(value)?)
+            }
+
+            /// Total nanoseconds (exact; also defined when `nanosec` is out of range).
+            pub fn to_nanos(self) -> i64 {
+                self.sec as i64 * NANOS_PER_SEC + self.nanosec as i64
+            }
+
+            /// Seconds as a float.
+            pub fn as_secs_f64(self) -> f64 {
+                self.sec as f64 + self.nanosec as f64 * 1e-9
+            }
+
+            /// Whether `nanosec` is below one second, as ROS requires.
+            pub fn is_normalized(self) -> bool {
+                (self.nanosec as i64) < NANOS_PER_SEC
+            }
+        }
+    };
+}
+
 /// `builtin_interfaces/msg/Time`: seconds and nanoseconds since the epoch (or clock start).
 #[derive(
     Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
@@ -45,33 +78,7 @@ pub struct Time {
     pub nanosec: u32,
 }
 
-impl Time {
-    /// From nanoseconds (e.g. an MCAP log time); errors when the seconds overflow `i32`.
-    pub fn from_nanos(ns: i64) -> Result<Self, TimeError> {
-        let (sec, nanosec) = split_nanos(ns)?;
-        Ok(Self { sec, nanosec })
-    }
-
-    /// From seconds, rounded to the nearest nanosecond.
-    pub fn from_secs_f64(value: f64) -> Result<Self, TimeError> {
-        Self::from_nanos(secs_to_nanos(value)?)
-    }
-
-    /// Total nanoseconds (exact; also defined when `nanosec` is out of range).
-    pub fn to_nanos(self) -> i64 {
-        self.sec as i64 * NANOS_PER_SEC + self.nanosec as i64
-    }
-
-    /// Seconds as a float.
-    pub fn as_secs_f64(self) -> f64 {
-        self.sec as f64 + self.nanosec as f64 * 1e-9
-    }
-
-    /// Whether `nanosec` is below one second, as ROS requires.
-    pub fn is_normalized(self) -> bool {
-        (self.nanosec as i64) < NANOS_PER_SEC
-    }
-}
+sec_nanosec_conversions!(Time);
 
 impl RosMessage for Time {
     const TYPE_NAME: &'static str = "builtin_interfaces/msg/Time";
@@ -92,24 +99,7 @@ pub struct Duration {
     pub nanosec: u32,
 }
 
-impl Duration {
-    pub fn from_nanos(ns: i64) -> Result<Self, TimeError> {
-        let (sec, nanosec) = split_nanos(ns)?;
-        Ok(Self { sec, nanosec })
-    }
-
-    pub fn from_secs_f64(value: f64) -> Result<Self, TimeError> {
-        Self::from_nanos(secs_to_nanos(value)?)
-    }
-
-    pub fn to_nanos(self) -> i64 {
-        self.sec as i64 * NANOS_PER_SEC + self.nanosec as i64
-    }
-
-    pub fn as_secs_f64(self) -> f64 {
-        self.sec as f64 + self.nanosec as f64 * 1e-9
-    }
-}
+sec_nanosec_conversions!(Duration);
 
 impl RosMessage for Duration {
     const TYPE_NAME: &'static str = "builtin_interfaces/msg/Duration";
