@@ -1,7 +1,8 @@
 # rioc configuration: the planar two-link arm of the pointing DOC
 # (numbers from shared/spec/arm-doc.md, after Table I of the RIOC paper).
-# The `arm`, `limits` and `costs` sections are read by rioc::arm::ArmConfig; other
-# top-level sections belong to other modules and are ignored there.
+# The `arm`, `limits` and `costs` sections are read by rioc::arm::ArmConfig, `solver` by
+# rioc::ipm, `ioc` by rioc::ioc. This file is compiled into rioc and used when no --config
+# is given; `rioc config print arm` writes it out.
 
 # Planar arm in the sagittal plane: shoulder at the origin, x forward, y up, gravity -y.
 # q1: upper-arm angle from +x (counter-clockwise), q2: elbow angle relative to the upper arm.
@@ -35,11 +36,28 @@ costs:
   torque: 27.8                # dt sum |tau|^2 [N^2 m^2 s]
   power: 7.13                 # dt sum |dq * tau|^2 (element-wise) [W^2 s]
 
-# Interior-point solver of the DOC (rioc::ipm::IpmSettings; omitted fields take their
-# documented defaults, which are IPOPT's).
+# Interior-point solver of every DOC rioc solves (`rioc doc`, `synth`, and each DOC of an
+# identification, node and replay included): the one place the DOC solver is set
+# (rioc::ipm::IpmSettings; omitted fields take their documented defaults, which are IPOPT's).
 solver:
-  tol: 1.0e-8               # scaled KKT error for `solved`
-  max_iter: 3000
-  max_wall_time_s: 60.0
+  tol: 1.0e-10              # scaled KKT error for `solved` (accurate far below the noise)
+  max_iter: 500             # a DOC that needs more is hopeless (cold solves take 10-60)
+  max_wall_time_s: 60.0     # per solve; identification also caps it by its remaining budget
   kkt_backend: auto         # auto | banded | faer_ldlt
   print_level: 0            # 0 silent, 1 summary, 2 per iteration (stderr)
+
+# Identification of one movement by `rioc identify`, `synth` and `bench ioc`
+# (rioc::ioc::IocSettings, without the solver above; omitted fields take these defaults).
+# The node and `rioc replay` take theirs from the `ioc` parameters of config/node.yaml.
+ioc:
+  nodes: 50                 # DOC grid intervals N
+  max_iterations: 50        # outer iterations per start
+  max_doc_solves: 400       # DOC solves over the whole identification
+  max_wall_time_s: 30.0     # wall-time budget of the whole identification [s]
+  step_tol: 1.0e-7          # converged when the Gauss-Newton step |d gamma|_inf is below
+  reduction_tol: 1.0e-6     # ... or the predicted decrease is below this fraction of F
+  multistart: true          # simplex centre and inverse-KKT estimate, keep the best
+  extra_starts: 0           # additional seeded random starts (Dirichlet on the simplex)
+  seed: 0                   # seed of the random starts
+  initial_damping: 1.0e-4   # Levenberg-Marquardt damping, relative to diag(J^T J)
+  warm_start_mu: 1.0e-6     # barrier parameter of warm-started DOC solves

@@ -1,9 +1,11 @@
-# Parameters of the `rioc` ROS 2 node (ROS 2 parameter-file format). Used by `rioc node`
-# when no --params-file is given and by `rioc replay`; override single values with
+# Parameters of the `rioc` ROS 2 node (ROS 2 parameter-file format). Compiled into rioc and
+# used by `rioc node` and `rioc replay` when no --params-file is given
+# (`rioc config print node` writes it out); override single values with
 # `rioc node --ros-args -p segmenter.onset_speed:=0.4`. These values are the defaults.
 rioc:
   ros__parameters:
-    arm_config: config/arm.yaml   # arm model: link lengths, masses, limits, cost scales
+    arm_config: arm.yaml          # arm model, limits, cost scales, DOC solver; relative to
+                                  # this file; "" = the built-in config/arm.yaml
     bar_x: 0.55                   # x of the vertical bar pointing movements end on [m]
     method: rioc                  # identification: rioc | bilevel
     frame_id: ""                  # header frame_id of the published messages
@@ -24,7 +26,8 @@ rioc:
       max_duration: 4.0           # longer movements are rejected [s]
       max_gap: 0.25               # a larger gap in the stream restarts segmentation [s]
       bar_tolerance: 0.02         # pointing: final fingertip x within this of bar_x [m]
-    ioc:                          # identification (crate::ioc::IocSettings; others default)
+    ioc:                          # identification (crate::ioc::IocSettings; others default;
+                                  # the DOC solver is the `solver` section of arm_config)
       nodes: 50                   # DOC grid intervals N
       max_iterations: 50          # outer-loop iterations per segment
       max_wall_time_s: 30.0       # wall-time budget per segment [s]

@@ -11,7 +11,12 @@
 //! - [`msgs`]: ROS 2 message mirrors (CDR) of JointState, CostWeights, JointTrajectory, ...
 //! - [`bag`]: rosbag2 MCAP reading and writing.
 //! - [`segment`]: online segmentation of a joint stream into pointing movements.
-//! - [`node`]: the ROS 2 node and the pipeline it shares with the replay harness.
+//! - [`pipeline`]: joint states -> segments -> identification -> results, shared by the
+//!   node and the replay (sans-IO stream, identifier, bounded queue, output messages).
+//! - [`ros`]: the ROS 2 node on DDS and the rcl `--ros-args` / parameter conventions.
+//! - [`replay`]: the node's pipeline on a recorded bag without ROS, `rioc play` and the
+//!   replay figures.
+//! - [`cli`]: the command-line front ends of every `rioc` subcommand.
 //! - [`recording`]: synthetic multi-movement joint-state recordings (`rioc synth-bag`).
 
 pub mod arm;
@@ -24,9 +29,11 @@ pub mod ipm;
 pub mod kkt;
 pub mod msgs;
 pub mod nlp;
-pub mod node;
+pub mod pipeline;
 pub mod plot;
 pub mod problems;
 pub mod recording;
+pub mod replay;
 pub mod report;
+pub mod ros;
 pub mod segment;

@@ -25,11 +25,11 @@ enum Command {
     #[command(subcommand)]
     Bench(rioc::cli::bench::BenchCommand),
     /// Run the ROS 2 node: joint states in, identified cost weights out.
-    Node(rioc::node::cli::NodeArgs),
+    Node(rioc::cli::node::NodeArgs),
     /// Replay a recorded bag through the node's pipeline, without ROS.
-    Replay(rioc::node::cli::ReplayArgs),
+    Replay(rioc::cli::node::ReplayArgs),
     /// Publish a recorded JointState topic onto DDS at its recorded timing.
-    Play(rioc::node::cli::PlayArgs),
+    Play(rioc::cli::node::PlayArgs),
     /// Write a synthetic recording (MCAP) of pointing movements, rests and returns.
     SynthBag(rioc::recording::cli::SynthBagArgs),
 }
@@ -41,9 +41,9 @@ fn main() {
         Command::Identify(args) => rioc::cli::identify::run(args),
         Command::Synth(args) => rioc::cli::synth::run(args),
         Command::Bench(command) => rioc::cli::bench::run_command(command),
-        Command::Node(args) => rioc::node::cli::run_node(args),
-        Command::Replay(args) => rioc::node::cli::run_replay(args),
-        Command::Play(args) => rioc::node::cli::run_play(args),
+        Command::Node(args) => rioc::cli::node::run_node(args),
+        Command::Replay(args) => rioc::cli::node::run_replay(args),
+        Command::Play(args) => rioc::cli::node::run_play(args),
         Command::SynthBag(args) => rioc::recording::cli::run(args),
     };
     if let Err(e) = result {

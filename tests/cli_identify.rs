@@ -384,8 +384,9 @@ fn bad_arguments_are_named() {
         ],
         &["--q-init", "expected 2"],
     );
-    // The optional `ioc` section of the config: unknown and bad fields are named.
-    let base_cfg = std::fs::read_to_string(config()).expect("config");
+    // The `ioc` section of the config: unknown and bad fields are named.
+    let full_cfg = std::fs::read_to_string(config()).expect("config");
+    let base_cfg = &full_cfg[..full_cfg.find("\nioc:").expect("config has an ioc section")];
     for (name, section, needle) in [
         ("unknown.yaml", "ioc:\n  bogus_field: 1\n", "bogus_field"),
         ("bad.yaml", "ioc:\n  nodes: 3\n", "nodes"),

@@ -117,7 +117,9 @@ fn noise_free_movements_are_identified_back() {
         assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-12);
         let rec = id.reconstruction.expect("reconstruction");
         assert_eq!(rec.q.len(), NODES + 1);
-        assert!((rec.t[NODES] - 3.0).abs() < 1e-12);
+        // Reconstruction times are from the movement's onset (t = 2 s in the observation).
+        assert_eq!(rec.t[0], 0.0);
+        assert!((rec.t[NODES] - 1.0).abs() < 1e-12);
     }
     // Without enough well-conditioned cases this test would check nothing about weights.
     assert!(

@@ -1,6 +1,6 @@
 //! `rioc node` arguments: ROS parameter files, -p overrides, remapping, domain.
 
-use rioc::node::params::{parse_ros_args, LogLevel, NodeParams};
+use rioc::ros::params::{parse_ros_args, LogLevel, NodeParams};
 use std::path::{Path, PathBuf};
 
 fn args(s: &str) -> Vec<String> {
@@ -22,7 +22,13 @@ fn temp_yaml(name: &str, text: &str) -> PathBuf {
 #[test]
 fn config_node_yaml_holds_exactly_the_defaults() {
     let a = parse_ros_args(&[], None, Some(&repo_file("config/node.yaml"))).expect("parses");
-    assert_eq!(a.params, NodeParams::default());
+    // The file's `arm_config: arm.yaml` is relative to the file itself.
+    assert_eq!(a.params.arm_config, repo_file("config/arm.yaml"));
+    let defaults = NodeParams {
+        arm_config: a.params.arm_config.clone(),
+        ..NodeParams::default()
+    };
+    assert_eq!(a.params, defaults);
     let b = parse_ros_args(&[], None, None).expect("no file");
     assert_eq!(b.params, NodeParams::default());
     assert_eq!(a.node_name, "rioc");

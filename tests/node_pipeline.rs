@@ -3,17 +3,18 @@
 mod segment_support;
 
 use rioc::msgs::{Header, JointState, Time};
-use rioc::node::outputs::{cost_weights, diagnostics, trajectory, Health};
-use rioc::node::{
+use rioc::pipeline::outputs::{cost_weights, diagnostics, trajectory, Health};
+use rioc::pipeline::{
     Dispatcher, Identified, Pipeline, Reconstructed, SegmentIdentifier, SegmentResult, Tally, Work,
 };
-use rioc::report::{Method, SegmentReport, SegmentStatus};
+use rioc::report::{Method, SegmentReport, SegmentSpan, SegmentStatus};
 use rioc::segment::{PointingTarget, Segment, SegmenterSettings, Verdict};
 use segment_support::*;
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
 
-/// Returns fixed weights and the observation itself as "reconstruction"; optionally slow.
+/// Returns fixed weights and the observation itself (times from its onset) as
+/// "reconstruction", in a report with the span it is given; optionally slow.
 struct Double {
     delay: std::time::Duration,
 }
@@ -22,16 +23,16 @@ impl SegmentIdentifier for Double {
     fn method(&self) -> Method {
         Method::Rioc
     }
-    fn identify(&self, segment: &Segment) -> Identified {
+    fn identify(&self, segment: &Segment, span: SegmentSpan) -> Identified {
         std::thread::sleep(self.delay);
         let mut weights = BTreeMap::new();
         weights.insert("torque".to_string(), 0.75);
         weights.insert("joint_velocity".to_string(), 0.25);
         Identified {
             report: SegmentReport {
-                id: 999,
-                start: -1.0,
-                end: -1.0,
+                id: span.id,
+                start: span.start,
+                end: span.end,
                 status: SegmentStatus::Converged,
                 reason: String::new(),
                 weight_std: weights.keys().map(|k| (k.clone(), 0.01)).collect(),
@@ -43,7 +44,7 @@ impl SegmentIdentifier for Double {
                 singular_values: vec![2.0, 1.0],
             },
             reconstruction: Some(Reconstructed {
-                t: segment.t.clone(),
+                t: segment.t.iter().map(|t| t - segment.t[0]).collect(),
                 q: segment.q.clone(),
                 dq: vec![[0.0, 0.0]; segment.q.len()],
             }),
@@ -92,7 +93,7 @@ fn session_gives_one_result_per_segment_in_order() {
                 Work::Done(r) => r,
                 Work::Identify(seg) => {
                     assert_eq!(seg.verdict, Verdict::Pointing);
-                    p.complete(&seg, id.identify(&seg))
+                    p.complete(&seg, id.identify(&seg, p.span(&seg)))
                 }
             };
             tally.record(&r);

@@ -1,31 +1,15 @@
-//! Parsing helpers for comma-separated numeric command-line values.
+//! Checks of comma-separated numeric command-line values (clap parses the numbers).
 
-/// Parses `"a,b,c"` into exactly `expected` finite numbers; the error names the option.
-pub fn parse_list(option: &str, text: &str, expected: usize) -> anyhow::Result<Vec<f64>> {
-    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
-    if parts.len() != expected {
+/// The values of a comma-separated option (already parsed by clap), checked to be exactly
+/// `expected`; the error names the option.
+pub fn count<'a>(option: &str, values: &'a [f64], expected: usize) -> anyhow::Result<&'a [f64]> {
+    if values.len() != expected {
         anyhow::bail!(
-            "{option}: expected {expected} comma-separated numbers, got {} ({text:?})",
-            parts.len()
+            "{option}: expected {expected} comma-separated numbers, got {}",
+            values.len()
         );
     }
-    parts
-        .iter()
-        .enumerate()
-        .map(|(i, p)| parse_number(&format!("{option} (item {})", i + 1), p))
-        .collect()
-}
-
-/// Parses one finite number; the error names the option.
-pub fn parse_number(option: &str, text: &str) -> anyhow::Result<f64> {
-    let v: f64 = text
-        .trim()
-        .parse()
-        .map_err(|_| anyhow::anyhow!("{option}: {text:?} is not a number"))?;
-    if !v.is_finite() {
-        anyhow::bail!("{option}: {text:?} is not a finite number");
-    }
-    Ok(v)
+    Ok(values)
 }
 
 /// Checks a weight vector: non-negative, finite, sum to 1 within 1e-9. A vector with a
@@ -52,16 +36,10 @@ mod tests {
     use super::*;
 
     #[test]
-    fn lists_are_checked() {
-        assert_eq!(parse_list("--q", "1, 2", 2).unwrap(), vec![1.0, 2.0]);
-        let e = parse_list("--q", "1,2,3", 2).unwrap_err().to_string();
+    fn counts_are_checked() {
+        assert_eq!(count("--q", &[1.0, 2.0], 2).unwrap(), &[1.0, 2.0]);
+        let e = count("--q", &[1.0, 2.0, 3.0], 2).unwrap_err().to_string();
         assert!(e.contains("--q") && e.contains("got 3"), "{e}");
-        let e = parse_list("--q", "1,x", 2).unwrap_err().to_string();
-        assert!(e.contains("item 2") && e.contains("not a number"), "{e}");
-        let e = parse_list("--q", "1,NaN", 2).unwrap_err().to_string();
-        assert!(e.contains("not a finite number"), "{e}");
-        let e = parse_list("--q", "inf,1", 2).unwrap_err().to_string();
-        assert!(e.contains("not a finite number"), "{e}");
     }
 
     #[test]

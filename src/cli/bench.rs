@@ -9,12 +9,12 @@
 //! clock of one run each, so they depend on the machine's load.
 
 use super::identify::{figure, write_report};
-use super::{load_config, parse_nonnegative, parse_positive, DEFAULT_CONFIG};
+use super::{load_setup, parse_nonnegative, parse_positive};
 use crate::arm::{DocSpec, NUM_COSTS};
 use crate::ioc::bilevel::{self, Optimizer};
 use crate::ioc::{self, synth, DocEvaluator, Identification, IocSettings};
 use crate::plot;
-use crate::report::{Method, Report};
+use crate::report::{Method, Report, RunInfo};
 use anyhow::Context;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -40,8 +40,9 @@ pub fn run_command(command: &BenchCommand) -> anyhow::Result<()> {
 #[derive(Debug, Clone, clap::Args)]
 pub struct IocBenchArgs {
     /// Configuration file (sections `arm`, `limits`, `costs`, optional `ioc`).
-    #[arg(long, default_value = DEFAULT_CONFIG)]
-    pub config: PathBuf,
+    /// Without it, the built-in copy of config/arm.yaml (`rioc config print arm`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
     /// DOC grid intervals N.
     #[arg(long, default_value_t = 50)]
     pub nodes: usize,
@@ -58,8 +59,8 @@ pub struct IocBenchArgs {
     #[arg(long)]
     pub no_bilevel: bool,
     /// Derivative-free optimiser of the bilevel baseline.
-    #[arg(long, value_enum, default_value_t = OptimizerArg::Powell)]
-    pub optimizer: OptimizerArg,
+    #[arg(long, value_enum, default_value_t = Optimizer::Powell)]
+    pub optimizer: Optimizer,
     /// DOC-solve budget of each identification (both methods): large, so that the bilevel
     /// baseline stops on its own convergence test rather than on the budget.
     #[arg(long, default_value_t = 20_000)]
@@ -73,22 +74,6 @@ pub struct IocBenchArgs {
     /// Write each identification's report (`P1_rioc.json`, ...) and figure (`.svg`) here.
     #[arg(long)]
     pub out_dir: Option<PathBuf>,
-}
-
-/// The bilevel optimiser on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum OptimizerArg {
-    Powell,
-    Cobyla,
-}
-
-impl From<OptimizerArg> for Optimizer {
-    fn from(o: OptimizerArg) -> Optimizer {
-        match o {
-            OptimizerArg::Powell => Optimizer::Powell,
-            OptimizerArg::Cobyla => Optimizer::Cobyla,
-        }
-    }
 }
 
 /// One benchmark movement.
@@ -186,7 +171,8 @@ pub struct CaseResult {
 
 /// Runs `rioc bench ioc` and prints the table.
 pub fn run(args: &IocBenchArgs) -> anyhow::Result<()> {
-    let (cfg, mut settings) = load_config(&args.config)?;
+    let setup = load_setup(args.config.as_deref())?;
+    let (cfg, mut settings) = (setup.arm, setup.ioc);
     settings.nodes = args.nodes;
     settings.max_doc_solves = args.max_doc_solves;
     settings.max_wall_time_s = args.max_wall_time_s;
@@ -199,6 +185,7 @@ pub fn run(args: &IocBenchArgs) -> anyhow::Result<()> {
     let mut results = Vec::new();
     for (k, case) in CASES.iter().enumerate() {
         let result = run_case(
+            &setup.source,
             &cfg,
             &settings,
             case,
@@ -219,6 +206,7 @@ pub fn run(args: &IocBenchArgs) -> anyhow::Result<()> {
 }
 
 fn run_case(
+    source: &str,
     cfg: &crate::arm::ArmConfig,
     settings: &IocSettings,
     case: &Case,
@@ -249,11 +237,18 @@ fn run_case(
     for method in methods {
         let id = match method {
             Method::Rioc => ioc::identify(cfg, settings, &obs, BAR_X, method),
-            Method::Bilevel => bilevel_identify(cfg, settings, &obs, args.optimizer.into())?,
+            Method::Bilevel => bilevel_identify(cfg, settings, &obs, args.optimizer)?,
         };
         if let Some(dir) = &args.out_dir {
             let stem = format!("{}_{}", case.name, method.as_str());
             let report = Report {
+                run: RunInfo::new(
+                    "bench ioc",
+                    source,
+                    cfg,
+                    settings,
+                    &[("noise", seed), ("ioc.seed", settings.seed)],
+                ),
                 segments: vec![id.report.clone()],
             };
             write_report(&dir.join(format!("{stem}.json")), &report)?;
@@ -288,10 +283,13 @@ fn bilevel_identify(
 ) -> anyhow::Result<Identification> {
     let mut evaluator = DocEvaluator::from_observation(cfg, settings, obs, BAR_X)?;
     let outer = bilevel::run_with(&mut evaluator, settings, optimizer);
-    let mut id = ioc::summarize(&mut evaluator, &outer, Method::Bilevel);
-    id.report.start = obs.t.first().copied().unwrap_or(0.0);
-    id.report.end = obs.t.last().copied().unwrap_or(0.0);
-    Ok(id)
+    let span = ioc::observation_span(obs);
+    Ok(ioc::summarize(
+        &mut evaluator,
+        &outer,
+        Method::Bilevel,
+        span,
+    ))
 }
 
 fn opt(v: Option<f64>, digits: usize) -> String {
@@ -329,7 +327,7 @@ pub fn table(results: &[CaseResult], args: &IocBenchArgs) -> String {
         args.noise_deg,
         args.seed,
         args.rate,
-        Optimizer::from(args.optimizer).name()
+        args.optimizer.name()
     );
     let head = format!(
         "{:>9} {:>6} {:>8} {:>8} {:<14}",

@@ -1,8 +1,8 @@
 //! `rioc doc`: solve one arm pointing DOC and print the optimal movement as JSON.
 
-use super::args::{checked_weights, parse_list, parse_number};
-use crate::arm::{ArmConfig, ArmDoc, CostTerm, DocSpec, NUM_COSTS};
-use crate::config::load_solver_settings;
+use super::args::{checked_weights, count};
+use super::{load_setup, parse_finite, parse_positive};
+use crate::arm::{ArmDoc, CostTerm, DocSpec, NUM_COSTS};
 use crate::ipm::Workspace;
 use anyhow::Context;
 use serde::Serialize;
@@ -13,29 +13,36 @@ use std::path::PathBuf;
 #[derive(Debug, clap::Args)]
 pub struct DocArgs {
     /// Configuration file (arm, limits, cost scales, solver settings).
-    #[arg(long, default_value = "config/arm.yaml")]
-    pub config: PathBuf,
-    /// Initial posture q1,q2 in radians.
-    #[arg(long, value_name = "Q1,Q2", allow_hyphen_values = true)]
-    pub q_init: String,
-    /// x position of the vertical bar, metres.
-    #[arg(long, allow_hyphen_values = true)]
-    pub bar_x: String,
-    /// Movement duration, seconds.
+    /// Without it, the built-in copy of config/arm.yaml (`rioc config print arm`).
     #[arg(long)]
-    pub duration: String,
-    /// Number of shooting intervals N (>= 2).
-    #[arg(long, default_value_t = 50)]
+    pub config: Option<PathBuf>,
+    /// Initial posture q1,q2 in radians.
+    #[arg(long, value_name = "Q1,Q2", value_delimiter = ',', num_args = 1, required = true,
+          value_parser = parse_finite, allow_hyphen_values = true)]
+    pub q_init: Vec<f64>,
+    /// x position of the vertical bar, metres.
+    #[arg(long, value_parser = parse_finite, allow_hyphen_values = true)]
+    pub bar_x: f64,
+    /// Movement duration, seconds (> 0).
+    #[arg(long, value_parser = parse_positive, allow_hyphen_values = true)]
+    pub duration: f64,
+    /// Number of shooting intervals N (2..=MAX_DOC_NODES, 2000).
+    #[arg(long, default_value_t = 50, allow_hyphen_values = true)]
     pub nodes: usize,
     /// The seven cost weights in the order joint_velocity, joint_acceleration,
     /// distance_to_bar, ee_velocity, ee_acceleration, torque, power; >= 0, summing to 1
     /// (a vector with another positive sum is normalised, with a note on stderr).
-    #[arg(long, value_name = "W1,...,W7")]
-    pub weights: String,
+    #[arg(long, value_name = "W1,...,W7", value_delimiter = ',', num_args = 1, required = true,
+          value_parser = parse_finite, allow_hyphen_values = true)]
+    pub weights: Vec<f64>,
     /// Write the JSON here instead of standard output.
     #[arg(long)]
     pub out: Option<PathBuf>,
 }
+
+/// Largest `--nodes` of `rioc doc`: beyond it one solve takes minutes and its JSON tens of
+/// megabytes (N = 400 solves in about 0.05 s; the cost grows about linearly per iteration).
+pub const MAX_DOC_NODES: usize = 2000;
 
 /// The JSON written by `rioc doc`.
 #[derive(Debug, Serialize)]
@@ -57,23 +64,21 @@ pub struct DocOutput {
 
 /// Validated inputs of one DOC solve.
 pub fn spec_from_args(args: &DocArgs) -> anyhow::Result<(DocSpec, bool)> {
-    let q = parse_list("--q-init", &args.q_init, 2)?;
-    let bar_x = parse_number("--bar-x", &args.bar_x)?;
-    let duration = parse_number("--duration", &args.duration)?;
-    if duration <= 0.0 {
-        anyhow::bail!("--duration: must be positive, got {duration}");
+    let q = count("--q-init", &args.q_init, 2)?;
+    if !(2..=MAX_DOC_NODES).contains(&args.nodes) {
+        anyhow::bail!(
+            "--nodes: must be in 2..={MAX_DOC_NODES}, got {}",
+            args.nodes
+        );
     }
-    if args.nodes < 2 {
-        anyhow::bail!("--nodes: must be at least 2, got {}", args.nodes);
-    }
-    let w = parse_list("--weights", &args.weights, NUM_COSTS)?;
-    let (w, normalized) = checked_weights("--weights", &w)?;
+    let w = count("--weights", &args.weights, NUM_COSTS)?;
+    let (w, normalized) = checked_weights("--weights", w)?;
     let mut weights = [0.0; NUM_COSTS];
     weights.copy_from_slice(&w);
     let spec = DocSpec {
         q_init: [q[0], q[1]],
-        bar_x,
-        duration,
+        bar_x: args.bar_x,
+        duration: args.duration,
         nodes: args.nodes,
         weights,
         final_rest: true,
@@ -90,8 +95,8 @@ pub fn run(args: &DocArgs) -> anyhow::Result<()> {
             spec.weights
         );
     }
-    let cfg = ArmConfig::load(&args.config)?;
-    let settings = load_solver_settings(&args.config)?;
+    let setup = load_setup(args.config.as_deref())?;
+    let (cfg, settings) = (setup.arm, setup.solver);
     let doc = ArmDoc::new(&cfg, &spec)?;
     let mut ws = Workspace::new(&doc, &settings)?;
     let sol = ws.solve(&doc, None);

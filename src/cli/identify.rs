@@ -1,37 +1,20 @@
 //! `rioc identify`: the cost weights of one observed movement (a CSV file).
 
-use super::{load_config, parse_finite, DEFAULT_CONFIG};
+use super::{load_setup, parse_finite};
 use crate::arm::CostTerm;
 use crate::ioc::{self, csv, Identification, Observation};
 use crate::plot::{self, IdentificationFigure, Series, WeightBar};
-use crate::report::{Method, Report, SegmentStatus};
+use crate::report::{Method, Report, RunInfo, SegmentStatus};
 use anyhow::{bail, Context};
 use std::path::{Path, PathBuf};
-
-/// Identification method on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum MethodArg {
-    /// Riemannian IOC (Gauss-Newton with the DOC's Riemannian Jacobian).
-    Rioc,
-    /// Derivative-free bilevel baseline (COBYLA around the DOC).
-    Bilevel,
-}
-
-impl From<MethodArg> for Method {
-    fn from(m: MethodArg) -> Method {
-        match m {
-            MethodArg::Rioc => Method::Rioc,
-            MethodArg::Bilevel => Method::Bilevel,
-        }
-    }
-}
 
 /// Identify the cost weights of one pointing movement from a CSV of joint angles.
 #[derive(Debug, Clone, clap::Args)]
 pub struct IdentifyArgs {
     /// Configuration file (sections `arm`, `limits`, `costs`, optional `ioc`).
-    #[arg(long, default_value = DEFAULT_CONFIG)]
-    pub config: PathBuf,
+    /// Without it, the built-in copy of config/arm.yaml (`rioc config print arm`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
     /// Observed movement: CSV with header `t,shoulder,elbow` (s, rad); the whole file is
     /// the movement.
     #[arg(long)]
@@ -43,8 +26,8 @@ pub struct IdentifyArgs {
     #[arg(long)]
     pub nodes: Option<usize>,
     /// Identification method.
-    #[arg(long, value_enum, default_value_t = MethodArg::Rioc)]
-    pub method: MethodArg,
+    #[arg(long, value_enum, default_value_t = Method::Rioc)]
+    pub method: Method,
     /// Write the report (JSON) here instead of standard output.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -56,15 +39,23 @@ pub struct IdentifyArgs {
 /// Runs `rioc identify`. The report is written even when the identification fails; the
 /// command then returns an error carrying the reason.
 pub fn run(args: &IdentifyArgs) -> anyhow::Result<()> {
-    let (cfg, mut settings) = load_config(&args.config)?;
+    let setup = load_setup(args.config.as_deref())?;
+    let (cfg, mut settings) = (setup.arm, setup.ioc);
     if let Some(n) = args.nodes {
         settings.nodes = n;
         settings.validate().context("--nodes")?;
     }
     let obs = csv::read_observation(&args.input)?;
-    let id = ioc::identify(&cfg, &settings, &obs, args.bar_x, args.method.into());
+    let id = ioc::identify(&cfg, &settings, &obs, args.bar_x, args.method);
 
     let report = Report {
+        run: RunInfo::new(
+            "identify",
+            &setup.source,
+            &cfg,
+            &settings,
+            &[("ioc.seed", settings.seed)],
+        ),
         segments: vec![id.report.clone()],
     };
     match &args.out {
@@ -82,7 +73,13 @@ pub fn run(args: &IdentifyArgs) -> anyhow::Result<()> {
             id.report.method.as_str(),
             status_text(&id)
         );
-        plot::write_svg(path, &figure(title, &obs, &id, None))
+        // The reconstruction's times are from the onset; show the observation likewise.
+        let t0 = obs.t.first().copied().unwrap_or(0.0);
+        let shown = Observation {
+            t: obs.t.iter().map(|t| t - t0).collect(),
+            q: obs.q.clone(),
+        };
+        plot::write_svg(path, &figure(title, &shown, &id, None))
             .with_context(|| format!("cannot draw {}", path.display()))?;
     }
     if id.report.status == SegmentStatus::Failed {

@@ -1,53 +1,33 @@
 //! Command-line front ends of the `rioc` binary, one module per subcommand: `rioc doc`,
-//! `rioc identify`, `rioc synth` and `rioc bench ioc`. Each command is a clap `Args` struct
+//! `rioc identify`, `rioc synth`, `rioc bench`, and `rioc node` / `replay` / `play` ([`node`]). Each command is a clap `Args` struct
 //! and a `run` function; the binary (src/main.rs) only dispatches.
 
 pub mod args;
 pub mod bench;
 pub mod doc;
 pub mod identify;
+pub mod node;
 pub mod synth;
 
 use crate::arm::ArmConfig;
+use crate::config::{load_arm_setup, ArmSetup};
 use crate::ioc::IocSettings;
-use anyhow::Context;
 use std::path::Path;
 
-/// Default configuration file, relative to the working directory.
+/// The shipped configuration file, relative to the repository root. Commands take
+/// `--config FILE`; without it they use the compiled-in copy of this file.
 pub const DEFAULT_CONFIG: &str = "config/arm.yaml";
 
 /// Loads the arm (sections `arm`, `limits`, `costs`) and the identification settings
-/// (optional section `ioc`, fields as [`IocSettings`], defaults for what is missing) from
-/// one YAML configuration file.
+/// (section `ioc`, its DOC solver from section `solver`) from one YAML configuration file.
 pub fn load_config(path: &Path) -> anyhow::Result<(ArmConfig, IocSettings)> {
-    let cfg = ArmConfig::load(path)?;
-    let settings: IocSettings = crate::config::load_section(path, "ioc")?;
-    settings
-        .validate()
-        .with_context(|| format!("config file {}: section `ioc`", path.display()))?;
-    Ok((cfg, settings))
+    let setup = load_arm_setup(Some(path))?;
+    Ok((setup.arm, setup.ioc))
 }
 
-/// Parses `N` comma-separated finite numbers (a clap value parser).
-pub fn parse_numbers<const N: usize>(s: &str) -> Result<[f64; N], String> {
-    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    if parts.len() != N {
-        return Err(format!(
-            "expected {N} comma-separated numbers, got {} value(s)",
-            parts.len()
-        ));
-    }
-    let mut out = [0.0; N];
-    for (i, (o, p)) in out.iter_mut().zip(&parts).enumerate() {
-        let v: f64 = p
-            .parse()
-            .map_err(|_| format!("value {} (`{p}`) is not a number", i + 1))?;
-        if !v.is_finite() {
-            return Err(format!("value {} (`{p}`) is not finite", i + 1));
-        }
-        *o = v;
-    }
-    Ok(out)
+/// [`load_config`] of `--config FILE`, or of the built-in config without it.
+pub fn load_setup(path: Option<&Path>) -> anyhow::Result<ArmSetup> {
+    Ok(load_arm_setup(path)?)
 }
 
 /// Parses one finite number (a clap value parser).
@@ -89,14 +69,9 @@ mod tests {
 
     #[test]
     fn number_lists_are_checked() {
-        assert_eq!(parse_numbers::<2>("-1.4, 0.2"), Ok([-1.4, 0.2]));
-        assert!(parse_numbers::<2>("1").unwrap_err().contains("expected 2"));
-        assert!(parse_numbers::<2>("1,x")
-            .unwrap_err()
-            .contains("value 2 (`x`)"));
-        assert!(parse_numbers::<2>("1,nan")
-            .unwrap_err()
-            .contains("not finite"));
+        assert_eq!(parse_finite(" -1.4"), Ok(-1.4));
+        assert!(parse_finite("x").unwrap_err().contains("not a number"));
+        assert!(parse_finite("nan").unwrap_err().contains("not finite"));
         assert!(parse_positive("0").unwrap_err().contains("> 0"));
         assert!(parse_nonnegative("-1").unwrap_err().contains(">= 0"));
         assert_eq!(parse_nonnegative("0.5"), Ok(0.5));

@@ -1,8 +1,7 @@
 //! `rioc synth`: a synthetic observed movement (CSV) from chosen weights.
 
-use super::{
-    load_config, parse_finite, parse_nonnegative, parse_numbers, parse_positive, DEFAULT_CONFIG,
-};
+use super::args::count;
+use super::{load_setup, parse_finite, parse_nonnegative, parse_positive};
 use crate::arm::{CostTerm, DocSpec, NUM_COSTS};
 use crate::ioc::{csv, synth};
 use anyhow::{bail, Context};
@@ -12,11 +11,13 @@ use std::path::PathBuf;
 #[derive(Debug, Clone, clap::Args)]
 pub struct SynthArgs {
     /// Configuration file (sections `arm`, `limits`, `costs`, optional `ioc`).
-    #[arg(long, default_value = DEFAULT_CONFIG)]
-    pub config: PathBuf,
+    /// Without it, the built-in copy of config/arm.yaml (`rioc config print arm`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
     /// Start posture `shoulder,elbow` (rad).
-    #[arg(long, value_name = "A,B", value_parser = parse_numbers::<2>, allow_hyphen_values = true)]
-    pub q_init: [f64; 2],
+    #[arg(long, value_name = "A,B", value_delimiter = ',', num_args = 1, required = true,
+          value_parser = parse_finite, allow_hyphen_values = true)]
+    pub q_init: Vec<f64>,
     /// x coordinate of the vertical bar the fingertip ends on (m).
     #[arg(long, value_parser = parse_finite, allow_hyphen_values = true)]
     pub bar_x: f64,
@@ -25,10 +26,11 @@ pub struct SynthArgs {
     pub duration: f64,
     /// The seven cost weights `w1,...,w7` in the order joint_velocity, joint_acceleration,
     /// distance_to_bar, ee_velocity, ee_acceleration, torque, power; nonnegative, sum 1.
-    #[arg(long, value_name = "W1,...,W7", value_parser = parse_numbers::<NUM_COSTS>, allow_hyphen_values = true)]
-    pub weights: [f64; NUM_COSTS],
+    #[arg(long, value_name = "W1,...,W7", value_delimiter = ',', num_args = 1, required = true,
+          value_parser = parse_finite, allow_hyphen_values = true)]
+    pub weights: Vec<f64>,
     /// DOC grid intervals N (default: the config's `ioc.nodes`, 50).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub nodes: Option<usize>,
     /// Sampling rate of the written movement (Hz).
     #[arg(long, default_value_t = 100.0, value_parser = parse_positive, allow_hyphen_values = true)]
@@ -37,7 +39,7 @@ pub struct SynthArgs {
     #[arg(long, default_value_t = 0.0, value_parser = parse_nonnegative, allow_hyphen_values = true)]
     pub noise_deg: f64,
     /// Seed of the noise.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_hyphen_values = true)]
     pub seed: u64,
     /// Output CSV (`t,shoulder,elbow`).
     #[arg(long)]
@@ -61,13 +63,20 @@ pub fn normalized_weights(w: &[f64; NUM_COSTS]) -> anyhow::Result<[f64; NUM_COST
 
 /// Runs `rioc synth`.
 pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
-    let (cfg, settings) = load_config(&args.config)?;
+    let (cfg, settings) = {
+        let setup = load_setup(args.config.as_deref())?;
+        (setup.arm, setup.ioc)
+    };
+    let q = count("--q-init", &args.q_init, 2)?;
+    let w = count("--weights", &args.weights, NUM_COSTS)?;
+    let mut weights = [0.0; NUM_COSTS];
+    weights.copy_from_slice(w);
     let spec = DocSpec {
-        q_init: args.q_init,
+        q_init: [q[0], q[1]],
         bar_x: args.bar_x,
         duration: args.duration,
         nodes: args.nodes.unwrap_or(settings.nodes),
-        weights: normalized_weights(&args.weights)?,
+        weights: normalized_weights(&weights)?,
         final_rest: true,
     };
     let noise = args.noise_deg.to_radians();

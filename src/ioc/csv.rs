@@ -4,10 +4,11 @@
 //! any order and extra columns are ignored; blank lines and lines starting with `#` are
 //! skipped. Time must increase strictly from sample to sample, every value must be a finite
 //! number and the file must hold at least [`MIN_SAMPLES`] samples. Every error names the line
-//! (1-based, as an editor shows it) and the column at fault.
+//! (1-based, as an editor shows it) and the column at fault. Reading and writing use the
+//! `csv` crate with serde; the validation is ours.
 
 use super::Observation;
-use std::fmt::Write as _;
+use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -96,36 +97,87 @@ pub fn read_observation(path: &Path) -> Result<Observation, CsvError> {
     })
 }
 
+/// One data line, columns matched by name through the header (serde); the text of each
+/// field is parsed here so that errors name the line, the column and the text.
+#[derive(Debug, Deserialize)]
+struct RawRow {
+    t: String,
+    shoulder: String,
+    elbow: String,
+}
+
+/// One written line.
+#[derive(Debug, Serialize)]
+struct Row {
+    t: f64,
+    shoulder: f64,
+    elbow: f64,
+}
+
+fn reader(text: &str) -> csv::Reader<&[u8]> {
+    csv::ReaderBuilder::new()
+        .has_headers(true)
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .flexible(true)
+        .from_reader(text.as_bytes())
+}
+
+/// 1-based line of a record, as an editor shows it.
+fn line_of(record: &csv::StringRecord) -> usize {
+    record.position().map_or(0, |p| p.line() as usize)
+}
+
 /// Parses and validates the text of an observation CSV.
 pub fn parse_observation(text: &str) -> Result<Observation, CsvError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
-    let (header_line, header) = lines.next().ok_or(CsvError::Empty)?;
-    let (index, n_fields) = parse_header(header_line, header)?;
+    let mut rdr = reader(text);
+    let header = rdr.headers().map_err(|_| CsvError::Empty)?.clone();
+    if header.is_empty() || (header.len() == 1 && header[0].is_empty()) {
+        return Err(CsvError::Empty);
+    }
+    check_header(line_of(&header), &header)?;
 
     let mut obs = Observation {
         t: Vec::new(),
         q: Vec::new(),
     };
     let mut prev_line = 0;
-    for (line, content) in lines {
-        let fields: Vec<&str> = content.split(',').map(str::trim).collect();
-        if fields.len() != n_fields {
+    let mut record = csv::StringRecord::new();
+    loop {
+        match rdr.read_record(&mut record) {
+            Ok(true) => {}
+            Ok(false) => break,
+            Err(e) => {
+                let line = e.position().map_or(0, |p| p.line() as usize);
+                return Err(CsvError::Parse {
+                    line,
+                    column: "t",
+                    text: e.to_string(),
+                });
+            }
+        }
+        let line = line_of(&record);
+        if record.len() == 1 && record[0].is_empty() {
+            continue; // a line of blanks only
+        }
+        if record.len() != header.len() {
             return Err(CsvError::FieldCount {
                 line,
-                expected: n_fields,
-                found: fields.len(),
+                expected: header.len(),
+                found: record.len(),
             });
         }
-        let mut values = [0.0; 3];
-        for (k, column) in COLUMNS.iter().enumerate() {
-            values[k] = parse_value(line, column, fields[index[k]])?;
-        }
-        let [t, shoulder, elbow] = values;
+        let raw: RawRow = record
+            .deserialize(Some(&header))
+            .map_err(|e| CsvError::Parse {
+                line,
+                column: "t",
+                text: e.to_string(),
+            })?;
+        let t = parse_value(line, COLUMNS[0], &raw.t)?;
+        let shoulder = parse_value(line, COLUMNS[1], &raw.shoulder)?;
+        let elbow = parse_value(line, COLUMNS[2], &raw.elbow)?;
         if let Some(&prev) = obs.t.last() {
             if t <= prev {
                 return Err(CsvError::NonIncreasingTime {
@@ -149,13 +201,13 @@ pub fn parse_observation(text: &str) -> Result<Observation, CsvError> {
     Ok(obs)
 }
 
-/// Finds the positions of the required columns; returns them and the number of fields.
-fn parse_header(line: usize, header: &str) -> Result<([usize; 3], usize), CsvError> {
-    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+/// Checks that the header names each required column once and is not a data line.
+fn check_header(line: usize, header: &csv::StringRecord) -> Result<(), CsvError> {
+    let names: Vec<&str> = header.iter().collect();
     if names.iter().any(|n| n.parse::<f64>().is_ok()) {
         return Err(CsvError::MissingHeader {
             line,
-            found: header.to_string(),
+            found: names.join(","),
         });
     }
     for (i, name) in names.iter().enumerate() {
@@ -166,19 +218,16 @@ fn parse_header(line: usize, header: &str) -> Result<([usize; 3], usize), CsvErr
             });
         }
     }
-    let mut index = [0; 3];
-    for (k, column) in COLUMNS.iter().enumerate() {
-        index[k] =
-            names
-                .iter()
-                .position(|n| n == column)
-                .ok_or_else(|| CsvError::MissingColumn {
-                    line,
-                    column,
-                    found: names.join(", "),
-                })?;
+    for column in COLUMNS {
+        if !names.contains(&column) {
+            return Err(CsvError::MissingColumn {
+                line,
+                column,
+                found: names.join(", "),
+            });
+        }
     }
-    Ok((index, names.len()))
+    Ok(())
 }
 
 fn parse_value(line: usize, column: &'static str, text: &str) -> Result<f64, CsvError> {
@@ -200,34 +249,58 @@ fn parse_value(line: usize, column: &'static str, text: &str) -> Result<f64, Csv
 /// Formats an observation as CSV text (header and one line per sample, shortest round-trip
 /// decimal representation, so reading it back gives the same numbers).
 pub fn format_observation(obs: &Observation) -> Result<String, CsvError> {
+    let mut out = Vec::with_capacity(48 * (obs.t.len() + 1));
+    write_rows(&mut out, obs)?;
+    String::from_utf8(out).map_err(|e| CsvError::Write {
+        path: PathBuf::new(),
+        source: std::io::Error::new(std::io::ErrorKind::InvalidData, e),
+    })
+}
+
+fn write_rows<W: Write>(sink: W, obs: &Observation) -> Result<(), CsvError> {
     if obs.t.len() != obs.q.len() {
         return Err(CsvError::LengthMismatch {
             t: obs.t.len(),
             q: obs.q.len(),
         });
     }
-    let mut out = String::with_capacity(48 * (obs.t.len() + 1));
-    out.push_str(&COLUMNS.join(","));
-    out.push('\n');
-    for (t, q) in obs.t.iter().zip(&obs.q) {
-        // Writing into a String cannot fail.
-        let _ = writeln!(out, "{},{},{}", t, q[0], q[1]);
+    let io = |e: csv::Error| match e.into_kind() {
+        csv::ErrorKind::Io(source) => source,
+        other => std::io::Error::other(format!("{other:?}")),
+    };
+    let fail = |source| CsvError::Write {
+        path: PathBuf::new(),
+        source,
+    };
+    let mut w = csv::Writer::from_writer(sink);
+    for (&t, q) in obs.t.iter().zip(&obs.q) {
+        w.serialize(Row {
+            t,
+            shoulder: q[0],
+            elbow: q[1],
+        })
+        .map_err(|e| fail(io(e)))?;
     }
-    Ok(out)
+    if obs.t.is_empty() {
+        w.write_record(COLUMNS).map_err(|e| fail(io(e)))?;
+    }
+    w.flush().map_err(fail)
 }
 
 /// Writes an observation to a CSV file (see [`format_observation`]).
 pub fn write_observation(path: &Path, obs: &Observation) -> Result<(), CsvError> {
-    let text = format_observation(obs)?;
-    let write = || -> std::io::Result<()> {
-        let mut file = std::fs::File::create(path)?;
-        file.write_all(text.as_bytes())?;
-        file.flush()
+    let with_path = |e: CsvError| match e {
+        CsvError::Write { source, .. } => CsvError::Write {
+            path: path.to_path_buf(),
+            source,
+        },
+        other => other,
     };
-    write().map_err(|source| CsvError::Write {
+    let file = std::fs::File::create(path).map_err(|source| CsvError::Write {
         path: path.to_path_buf(),
         source,
-    })
+    })?;
+    write_rows(std::io::BufWriter::new(file), obs).map_err(with_path)
 }
 
 #[cfg(test)]

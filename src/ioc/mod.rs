@@ -43,7 +43,7 @@ use crate::arm::{ArmConfig, CostTerm, DocError, NUM_COSTS};
 use crate::ipm::{IpmError, IpmSettings, SolveStatus};
 use crate::kkt::KktError;
 pub use crate::report::Method;
-use crate::report::{SegmentReport, SegmentStatus};
+use crate::report::{SegmentReport, SegmentSpan, SegmentStatus};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -90,10 +90,14 @@ pub struct IocSettings {
     pub initial_damping: f64,
     /// Barrier parameter of warm-started DOC solves (the previous solution is close).
     pub warm_start_mu: f64,
-    /// The DOC solver (default: `IpmSettings` with `tol` 1e-10, so that the DOC optimum,
-    /// hence F and its Jacobian, are accurate well below the angles' noise, and `max_iter`
-    /// 500: a cold DOC solve takes 10-60 iterations, one that needs more is hopeless and
-    /// should not eat the identification's time budget).
+    /// The DOC solver. Not part of an `ioc` section: it is the arm config's `solver`
+    /// section (the one place the DOC solver is set, see [`crate::config`]), copied here by
+    /// [`crate::config::load_arm_setup`]. The default equals the shipped `solver`: `tol`
+    /// 1e-10, so that the DOC optimum, hence F and its Jacobian, are accurate well below the
+    /// angles' noise; `max_iter` 500 (a cold DOC solve takes 10-60 iterations, one that needs
+    /// more is hopeless and should not eat the identification's time budget); 60 s per solve
+    /// (and never more than the identification's remaining wall time).
+    #[serde(skip_deserializing)]
     pub ipm: IpmSettings,
 }
 
@@ -114,6 +118,7 @@ impl Default for IocSettings {
             ipm: IpmSettings {
                 tol: 1e-10,
                 max_iter: 500,
+                max_wall_time_s: 60.0,
                 ..IpmSettings::default()
             },
         }
@@ -172,8 +177,9 @@ pub enum IocError {
     Sensitivity(String),
 }
 
-/// The reconstructed movement: the DOC optimum at the identified weights, on the DOC grid
-/// (times from the observation's first sample).
+/// The reconstructed movement: the DOC optimum at the identified weights, on the DOC grid;
+/// times in seconds from the movement's onset (the observation's first sample), so node `i`
+/// is at `i dt` whatever the clock of the observation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Reconstruction {
     pub t: Vec<f64>,
@@ -184,7 +190,7 @@ pub struct Reconstruction {
 /// Result of [`identify`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Identification {
-    /// `id` 0 and `start`/`end` the observation's first/last time; callers override `id`.
+    /// The segment's report, built once from the span the caller gave and the results.
     pub report: SegmentReport,
     /// `None` when no DOC solution was obtained.
     pub reconstruction: Option<Reconstruction>,
@@ -195,26 +201,23 @@ pub struct Identification {
 
 impl Identification {
     /// A `Failed` identification without any result, for errors before any DOC solve.
-    pub fn failed(method: Method, start: f64, end: f64, reason: String) -> Self {
+    pub fn failed(method: Method, span: SegmentSpan, reason: String) -> Self {
         Self {
-            report: SegmentReport {
-                id: 0,
-                start,
-                end,
-                status: SegmentStatus::Failed,
-                reason,
-                weights: BTreeMap::new(),
-                weight_std: BTreeMap::new(),
-                rmse_deg: None,
-                solve_time_s: 0.0,
-                doc_solves: 0,
-                method,
-                singular_values: Vec::new(),
-            },
+            report: SegmentReport::unidentified(span, method, SegmentStatus::Failed, reason),
             reconstruction: None,
             objective: f64::INFINITY,
             gamma: [0.0; NUM_GAMMA],
         }
+    }
+}
+
+/// The span of a whole observation: id 0, from its first to its last sample time (the
+/// convention of `rioc identify`, one movement per file).
+pub fn observation_span(obs: &Observation) -> SegmentSpan {
+    SegmentSpan {
+        id: 0,
+        start: obs.t.first().copied().unwrap_or(0.0),
+        end: obs.t.last().copied().unwrap_or(0.0),
     }
 }
 
@@ -245,7 +248,8 @@ pub fn gamma_from_weights(w: &[f64; NUM_COSTS]) -> [f64; NUM_GAMMA] {
     g
 }
 
-/// Identifies the cost weights of one observed movement ending on the bar `x = bar_x`.
+/// Identifies the cost weights of one observed movement ending on the bar `x = bar_x`; the
+/// report's span is the observation's ([`observation_span`]).
 ///
 /// Never panics on bad input: errors give a `Failed` report whose reason says what is wrong.
 pub fn identify(
@@ -255,64 +259,99 @@ pub fn identify(
     bar_x: f64,
     method: Method,
 ) -> Identification {
-    let start = obs.t.first().copied().unwrap_or(0.0);
-    let end = obs.t.last().copied().unwrap_or(0.0);
+    identify_span(cfg, settings, obs, bar_x, method, observation_span(obs))
+}
+
+/// [`identify`] for a movement the caller has already placed: the report carries `span`
+/// (segment id and times on the caller's clock).
+pub fn identify_span(
+    cfg: &ArmConfig,
+    settings: &IocSettings,
+    obs: &Observation,
+    bar_x: f64,
+    method: Method,
+    span: SegmentSpan,
+) -> Identification {
     let mut evaluator = match DocEvaluator::from_observation(cfg, settings, obs, bar_x) {
         Ok(ev) => ev,
-        Err(e) => return Identification::failed(method, start, end, e.to_string()),
+        Err(e) => return Identification::failed(method, span, e.to_string()),
     };
     let outer = match method {
         Method::Rioc => rioc::run(&mut evaluator, settings),
         Method::Bilevel => bilevel::run(&mut evaluator, settings),
     };
-    let mut id = summarize(&mut evaluator, &outer, method);
-    id.report.start = start;
-    id.report.end = end;
-    id
+    summarize(&mut evaluator, &outer, method, span)
 }
 
 /// Builds the [`Identification`] of an outer loop's result: re-uses (or re-solves) the DOC
 /// at `outer.gamma`, computes the Riemannian Jacobian there for the singular values and the
 /// weight standard deviations, the RMSE over all nodes and joints, and the reconstruction.
+/// The report is assembled once, here, with `span`.
 pub fn summarize(
     evaluator: &mut DocEvaluator,
     outer: &OuterResult,
     method: Method,
+    span: SegmentSpan,
 ) -> Identification {
-    let mut id =
-        Identification::failed(method, evaluator.t0(), evaluator.t0(), outer.reason.clone());
-    id.gamma = outer.gamma;
-    id.report.status = outer.status;
+    let mut status = outer.status;
+    let mut reason = outer.reason.clone();
+    let mut weights = BTreeMap::new();
+    let mut weight_std = BTreeMap::new();
+    let mut singular_values = Vec::new();
+    let mut rmse_deg = None;
+    let mut objective = f64::INFINITY;
+    let mut reconstruction = None;
     let at_gamma = evaluator.last_gamma() == Some(outer.gamma);
     let solved = at_gamma || (outer.objective.is_finite() && evaluator.solve(&outer.gamma).is_ok());
     if solved {
         // w_7 = 1 - sum gamma may round to -1e-17 on the simplex face.
         let w = weights_from_gamma(&outer.gamma).map(|v| v.max(0.0));
-        id.report.weights = named(&w);
-        id.objective = evaluator.last_objective();
+        weights = named(&w);
+        objective = evaluator.last_objective();
         let nodes = evaluator.q_obs().len();
-        id.report.rmse_deg = Some((id.objective / (2 * nodes) as f64).sqrt().to_degrees());
-        id.reconstruction = evaluator.reconstruction();
+        rmse_deg = Some((objective / (2 * nodes) as f64).sqrt().to_degrees());
+        let t0 = evaluator.t0();
+        reconstruction = evaluator.reconstruction().map(|mut r| {
+            r.t.iter_mut().for_each(|t| *t -= t0);
+            r
+        });
         match evaluator.jacobian() {
             Ok(jac) => {
-                let unc = uncertainty::weight_covariance(&jac.dq, id.objective);
-                id.report.singular_values = unc.singular_values.clone();
-                id.report.weight_std = named(&unc.weight_std);
+                let unc = uncertainty::weight_covariance(&jac.dq, objective);
+                singular_values = unc.singular_values;
+                weight_std = named(&unc.weight_std);
             }
             Err(e) => {
-                if !id.report.reason.is_empty() {
-                    id.report.reason.push_str("; ");
+                if !reason.is_empty() {
+                    reason.push_str("; ");
                 }
-                id.report.reason.push_str(&format!("no uncertainty: {e}"));
+                reason.push_str(&format!("no uncertainty: {e}"));
             }
         }
-    } else if id.report.status != SegmentStatus::Failed {
-        id.report.status = SegmentStatus::Failed;
-        id.report.reason = format!("{}; no DOC solution at the final weights", outer.reason);
+    } else if status != SegmentStatus::Failed {
+        status = SegmentStatus::Failed;
+        reason = format!("{}; no DOC solution at the final weights", outer.reason);
     }
-    id.report.doc_solves = evaluator.doc_solves();
-    id.report.solve_time_s = evaluator.elapsed_s();
-    id
+    let report = SegmentReport {
+        id: span.id,
+        start: span.start,
+        end: span.end,
+        status,
+        reason,
+        weights,
+        weight_std,
+        rmse_deg,
+        solve_time_s: evaluator.elapsed_s(),
+        doc_solves: evaluator.doc_solves(),
+        method,
+        singular_values,
+    };
+    Identification {
+        report,
+        reconstruction,
+        objective,
+        gamma: outer.gamma,
+    }
 }
 
 fn named(values: &[f64; NUM_COSTS]) -> BTreeMap<String, f64> {

@@ -24,7 +24,7 @@ use super::{IocSettings, OuterResult, NUM_GAMMA};
 use crate::arm::NUM_COSTS;
 use crate::ipm::Solution;
 use crate::report::SegmentStatus;
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 
 /// Consecutive rejected trial steps after which the loop stops.
 const MAX_REJECTIONS: usize = 12;
@@ -57,9 +57,7 @@ pub fn run(ev: &mut DocEvaluator, settings: &IocSettings) -> OuterResult {
     if settings.multistart {
         let mut rng = rand::rngs::StdRng::seed_from_u64(settings.seed);
         for k in 0..settings.extra_starts {
-            let e: [f64; NUM_COSTS] = std::array::from_fn(|_| -(1.0 - rng.random::<f64>()).ln());
-            let s: f64 = e.iter().sum();
-            let g = std::array::from_fn(|i| e[i] / s);
+            let g = super::synth::random_gamma(&mut rng);
             starts.push((g, format!("random start {}", k + 1)));
         }
     }

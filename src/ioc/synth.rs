@@ -9,10 +9,11 @@
 //! constant velocity (and a constant acceleration) on each interval, so linear interpolation
 //! of `q` (and of `dq`) between nodes is exactly that movement.
 
-use super::Observation;
-use crate::arm::{ArmConfig, ArmDoc, DocError, DocSpec, Trajectory};
+use super::{Observation, NUM_GAMMA};
+use crate::arm::{ArmConfig, ArmDoc, DocError, DocSpec, Trajectory, NUM_COSTS};
 use crate::ipm::{IpmError, IpmSettings, SolveStatus, Workspace};
 use rand::SeedableRng;
+use rand_distr::multi::{Dirichlet, MultiDistribution};
 use rand_distr::{Distribution, Normal};
 use thiserror::Error;
 
@@ -70,6 +71,17 @@ pub fn solve(cfg: &ArmConfig, spec: &DocSpec, ipm: &IpmSettings) -> Result<Traje
             iterations: solution.stats.iterations,
         }),
     }
+}
+
+/// A uniformly distributed point of the weight simplex (`Dirichlet(1, ..., 1)` over the
+/// seven weights), returned as gamma (its first six coordinates).
+pub fn random_gamma<R: rand::Rng + ?Sized>(rng: &mut R) -> [f64; NUM_GAMMA] {
+    let mut w = [1.0 / NUM_COSTS as f64; NUM_COSTS];
+    // alpha = (1, ..., 1) of length 7 is always a valid Dirichlet parameter.
+    if let Ok(dirichlet) = Dirichlet::new(&[1.0; NUM_COSTS]) {
+        dirichlet.sample_to_slice(rng, &mut w);
+    }
+    std::array::from_fn(|i| w[i])
 }
 
 /// Sample times `0, 1/rate, 2/rate, ...` up to `duration`; the last sample is always at

@@ -25,8 +25,8 @@ use std::time::Instant;
 /// Dimension of gamma (the seventh weight is `1 - sum gamma`).
 const DIM: usize = NUM_GAMMA;
 
-/// The derivative-free optimiser of the outer loop.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// The derivative-free optimiser of the outer loop (also `rioc bench ioc --optimizer`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum Optimizer {
     /// Powell's conjugate directions with bounded Brent line searches.
     #[default]

@@ -8,15 +8,14 @@
 //! turns an identification into the result with the segment's id and times.
 
 use crate::msgs::JointState;
-use crate::report::{Method, SegmentReport, SegmentStatus};
+use crate::report::{Method, SegmentReport, SegmentSpan, SegmentStatus};
 use crate::segment::{
     DropReason, JointInput, PointingTarget, Segment, Segmenter, SegmenterSettings, SegmenterStats,
     SettingsError, Verdict,
 };
-use std::collections::BTreeMap;
 
-/// A reconstructed (optimal) movement: times in the segment's seconds, angles (rad) and
-/// velocities (rad/s) of the two joints.
+/// A reconstructed (optimal) movement: times in seconds from the segment's onset (the first
+/// point is at 0), angles (rad) and velocities (rad/s) of the two joints.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Reconstructed {
     pub t: Vec<f64>,
@@ -24,7 +23,7 @@ pub struct Reconstructed {
     pub dq: Vec<[f64; 2]>,
 }
 
-/// What an identifier returns for one segment (id, start and end are set by the pipeline).
+/// What an identifier returns for one segment; its report carries the span it was given.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Identified {
     pub report: SegmentReport,
@@ -32,10 +31,22 @@ pub struct Identified {
 }
 
 /// Identifies the cost weights of one pointing movement. Must not panic; failures are a
-/// `Failed` status with a reason.
+/// `Failed` status with a reason. `span` (the segment's id and its times on the report's
+/// clock, see [`span`]) goes into the report as is.
 pub trait SegmentIdentifier: Send + Sync {
     fn method(&self) -> Method;
-    fn identify(&self, segment: &Segment) -> Identified;
+    fn identify(&self, segment: &Segment, span: SegmentSpan) -> Identified;
+}
+
+/// The report span of `segment`: its id, and its times in seconds from `origin` (the
+/// pipeline's first message; the segment's own start when unknown).
+pub fn span(origin: Option<f64>, segment: &Segment) -> SegmentSpan {
+    let origin = origin.unwrap_or(segment.start);
+    SegmentSpan {
+        id: segment.id,
+        start: segment.start - origin,
+        end: segment.end - origin,
+    }
 }
 
 /// The final answer for one segment.
@@ -195,44 +206,49 @@ impl Pipeline {
 
     /// A rejected result for `segment` (also used when the identification queue is full).
     pub fn rejected(&self, segment: &Segment, reason: String) -> SegmentResult {
-        let report = SegmentReport {
-            id: 0,
-            start: 0.0,
-            end: 0.0,
-            status: SegmentStatus::Rejected,
-            reason,
-            weights: BTreeMap::new(),
-            weight_std: BTreeMap::new(),
-            rmse_deg: None,
-            solve_time_s: 0.0,
-            doc_solves: 0,
-            method: self.method,
-            singular_values: Vec::new(),
-        };
-        self.complete(
+        rejected(
+            self.method,
+            self.origin,
             segment,
-            Identified {
-                report,
-                reconstruction: None,
-            },
+            SegmentStatus::Rejected,
+            reason,
         )
     }
 
-    /// The result of an identification of `segment`, with its id and times filled in.
+    /// The report span of `segment` on this pipeline's clock.
+    pub fn span(&self, segment: &Segment) -> SegmentSpan {
+        span(self.origin, segment)
+    }
+
+    /// The result of an identification of `segment`.
     pub fn complete(&self, segment: &Segment, identified: Identified) -> SegmentResult {
-        complete(self.origin, segment, identified)
+        complete(segment, identified)
     }
 }
 
-/// [`Pipeline::complete`] without the pipeline (for workers that only keep the origin).
-pub fn complete(origin: Option<f64>, segment: &Segment, identified: Identified) -> SegmentResult {
-    let origin = origin.unwrap_or(segment.start);
-    let mut report = identified.report;
-    report.id = segment.id;
-    report.start = segment.start - origin;
-    report.end = segment.end - origin;
+/// A result without identification (`Rejected`, or `Failed` when the identification
+/// crashed), its report built here.
+pub fn rejected(
+    method: Method,
+    origin: Option<f64>,
+    segment: &Segment,
+    status: SegmentStatus,
+    reason: String,
+) -> SegmentResult {
+    let report = SegmentReport::unidentified(span(origin, segment), method, status, reason);
+    complete(
+        segment,
+        Identified {
+            report,
+            reconstruction: None,
+        },
+    )
+}
+
+/// The result of `segment` from its identification (whose report already has the span).
+pub fn complete(segment: &Segment, identified: Identified) -> SegmentResult {
     SegmentResult {
-        report,
+        report: identified.report,
         start: segment.start,
         end: segment.end,
         reconstruction: identified.reconstruction,

@@ -1,11 +1,10 @@
 //! The production [`SegmentIdentifier`]: RIOC (or the bilevel baseline) from `crate::ioc`.
 
-use super::pipeline::{Identified, Reconstructed, SegmentIdentifier};
+use super::stream::{Identified, Reconstructed, SegmentIdentifier};
 use crate::arm::ArmConfig;
 use crate::ioc::{self, IocSettings, Observation};
-use crate::report::{Method, SegmentReport, SegmentStatus};
+use crate::report::{Method, SegmentReport, SegmentSpan, SegmentStatus};
 use crate::segment::{PointingTarget, Segment};
-use std::collections::BTreeMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// Identifies segments with [`crate::ioc::identify`] on the arm of `config`.
@@ -42,7 +41,7 @@ impl SegmentIdentifier for IocIdentifier {
         self.method
     }
 
-    fn identify(&self, segment: &Segment) -> Identified {
+    fn identify(&self, segment: &Segment, span: SegmentSpan) -> Identified {
         let obs = Observation {
             t: segment.t.clone(),
             q: segment.q.clone(),
@@ -50,7 +49,14 @@ impl SegmentIdentifier for IocIdentifier {
         // `identify` reports failures as statuses; a panic would be a bug, and must not
         // take the node or the replay down with it.
         let run = catch_unwind(AssertUnwindSafe(|| {
-            ioc::identify(&self.config, &self.settings, &obs, self.bar_x, self.method)
+            ioc::identify_span(
+                &self.config,
+                &self.settings,
+                &obs,
+                self.bar_x,
+                self.method,
+                span,
+            )
         }));
         match run {
             Ok(id) => Identified {
@@ -68,20 +74,12 @@ impl SegmentIdentifier for IocIdentifier {
                     .or_else(|| panic.downcast_ref::<String>().cloned())
                     .unwrap_or_else(|| "unknown panic".to_string());
                 Identified {
-                    report: SegmentReport {
-                        id: segment.id,
-                        start: segment.start,
-                        end: segment.end,
-                        status: SegmentStatus::Failed,
-                        reason: format!("identification crashed: {what}"),
-                        weights: BTreeMap::new(),
-                        weight_std: BTreeMap::new(),
-                        rmse_deg: None,
-                        solve_time_s: 0.0,
-                        doc_solves: 0,
-                        method: self.method,
-                        singular_values: Vec::new(),
-                    },
+                    report: SegmentReport::unidentified(
+                        span,
+                        self.method,
+                        SegmentStatus::Failed,
+                        format!("identification crashed: {what}"),
+                    ),
                     reconstruction: None,
                 }
             }

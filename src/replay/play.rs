@@ -1,8 +1,8 @@
 //! `rioc play`: publishes a recorded `JointState` topic onto DDS at its recorded timing.
 
-use super::ros::NodeError;
 use crate::bag;
 use crate::msgs::{JointState, RosMessage};
+use crate::ros::NodeError;
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 use ros2_client::{Context, ContextOptions, Name, NodeName, NodeOptions, QosProfile};
 use std::path::Path;

@@ -1,8 +1,8 @@
 //! `rioc replay --plot DIR`: one SVG per identified segment, observed against reconstructed
 //! joint angles, and the weights with their standard deviations.
 
-use super::pipeline::SegmentResult;
 use crate::arm::CostTerm;
+use crate::pipeline::SegmentResult;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -53,18 +53,12 @@ fn draw(path: &Path, r: &SegmentResult, names: &[String; 2]) -> Result<(), Strin
         .zip(&r.observed_q)
         .map(|(&t, q)| (t - t0, [deg(q[0]), deg(q[1])]))
         .collect();
-    let rec_t0 = rec.t.first().copied().unwrap_or(0.0);
-    // Reconstruction times may be absolute (stream) or from the onset; align to the onset.
-    let shift = if (rec_t0 - t0).abs() < 1e-6 {
-        t0
-    } else {
-        rec_t0
-    };
+    // Reconstruction times are from the onset already.
     let recon: Vec<(f64, [f64; 2])> = rec
         .t
         .iter()
         .zip(&rec.q)
-        .map(|(&t, q)| (t - shift, [deg(q[0]), deg(q[1])]))
+        .map(|(&t, q)| (t, [deg(q[0]), deg(q[1])]))
         .collect();
     let all = obs
         .iter()

@@ -1,10 +1,16 @@
 //! The replay harness: a recorded `JointState` topic through the node's pipeline,
 //! in-process and as fast as the identification allows.
+//!
+//! Submodules: [`play`] publishes a bag's joint states on DDS at the recorded timing
+//! (`rioc play`); [`figure`] draws one SVG per identified segment (`rioc replay --plot`).
 
-use super::outputs::{self, Health};
-use super::pipeline::{Pipeline, SegmentIdentifier, SegmentResult, Tally, Work};
+pub mod figure;
+pub mod play;
+
 use crate::bag::{self, BagError, BagWriter, Qos};
 use crate::msgs::{CostWeights, DiagnosticArray, JointState, JointTrajectory};
+use crate::pipeline::outputs::{self, Health};
+use crate::pipeline::{Pipeline, SegmentIdentifier, SegmentResult, Tally, Work};
 use crate::report::{Report, SegmentStatus};
 use crate::segment::SegmenterStats;
 use std::path::{Path, PathBuf};
@@ -71,6 +77,7 @@ pub struct ReplayOutcome {
 impl ReplayOutcome {
     pub fn report(&self) -> Report {
         Report {
+            run: Default::default(),
             segments: self.results.iter().map(|r| r.report.clone()).collect(),
         }
     }
@@ -143,7 +150,10 @@ pub fn replay(
         for w in work {
             let r = match w {
                 Work::Done(r) => r,
-                Work::Identify(seg) => pipeline.complete(&seg, identifier.identify(&seg)),
+                Work::Identify(seg) => {
+                    let span = pipeline.span(&seg);
+                    pipeline.complete(&seg, identifier.identify(&seg, span))
+                }
             };
             tally.record(&r);
             if let Some(rec) = recorder.as_mut() {

@@ -1,6 +1,6 @@
 //! The messages the pipeline publishes (node) or records (replay).
 
-use super::pipeline::{SegmentResult, Tally};
+use super::stream::{SegmentResult, Tally};
 use crate::msgs::{
     CostWeights, DiagnosticArray, DiagnosticStatus, Duration, Header, JointTrajectory,
     JointTrajectoryPoint, KeyValue, Time,
@@ -30,7 +30,7 @@ pub fn trajectory(
     frame_id: &str,
 ) -> Option<JointTrajectory> {
     let rec = result.reconstruction.as_ref()?;
-    let t0 = *rec.t.first()?;
+    rec.t.first()?;
     let points = rec
         .t
         .iter()
@@ -41,7 +41,7 @@ pub fn trajectory(
             velocities: dq.to_vec(),
             accelerations: Vec::new(),
             effort: Vec::new(),
-            time_from_start: Duration::from_secs_f64(t - t0).unwrap_or_default(),
+            time_from_start: Duration::from_secs_f64(t).unwrap_or_default(),
         })
         .collect();
     Some(JointTrajectory {

@@ -1,23 +1,24 @@
 //! Command-line front ends: `rioc node`, `rioc replay`, `rioc play`.
 
-use super::identifier::IocIdentifier;
-use super::params::{parse_ros_args, RosArgs};
-use super::pipeline::Pipeline;
-use super::replay::{replay, summary_table, ReplayOptions};
-use crate::arm::ArmConfig;
+use crate::config::{load_arm_setup, ArmSetup};
+use crate::pipeline::{IocIdentifier, Pipeline};
+use crate::replay::{replay, summary_table, ReplayOptions};
+use crate::report::{Report, RunInfo};
+use crate::ros::{parse_ros_args, RosArgs};
 use anyhow::Context as _;
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 
-/// The default parameter file, relative to the working directory.
+/// The shipped parameter file, relative to the repository root; without --params-file the
+/// built-in copy of it is used.
 pub const DEFAULT_PARAMS: &str = "config/node.yaml";
 
 /// `rioc node [--ros-args -p NAME:=VALUE --params-file FILE -r FROM:=TO ...]`
 #[derive(Debug, Clone, clap::Args)]
 pub struct NodeArgs {
     /// ROS 2 arguments: `--ros-args` followed by -p, --params-file, -r, --log-level.
-    /// Without --params-file, config/node.yaml is read when it exists.
+    /// Without --params-file, the built-in config/node.yaml (`rioc config print node`).
     #[arg(trailing_var_arg = true, allow_hyphen_values = true, num_args = 0..)]
     pub ros_args: Vec<String>,
 }
@@ -40,9 +41,9 @@ pub struct ReplayArgs {
     /// Draw one SVG per identified segment into this folder.
     #[arg(long)]
     pub plot: Option<PathBuf>,
-    /// Node parameter file (ROS 2 format).
-    #[arg(long, default_value = DEFAULT_PARAMS)]
-    pub params_file: PathBuf,
+    /// Node parameter file (ROS 2 format); without it, the built-in config/node.yaml.
+    #[arg(long)]
+    pub params_file: Option<PathBuf>,
     /// Override one parameter, NAME:=VALUE (as `-p` of `rioc node`), repeatable.
     #[arg(short = 'p', long = "param", value_name = "NAME:=VALUE")]
     pub params: Vec<String>,
@@ -68,22 +69,28 @@ fn domain_env() -> Option<String> {
     std::env::var("ROS_DOMAIN_ID").ok()
 }
 
-fn identifier(args: &RosArgs) -> anyhow::Result<IocIdentifier> {
+/// The arm config the parameters name (empty `arm_config`: the built-in one).
+fn arm_setup(args: &RosArgs) -> anyhow::Result<ArmSetup> {
     let p = &args.params;
-    let config = ArmConfig::load(&p.arm_config)
-        .with_context(|| format!("parameter arm_config = {}", p.arm_config.display()))?;
-    Ok(IocIdentifier::new(config, p.ioc.clone(), p.bar_x, p.method))
+    let path = Some(p.arm_config.as_path()).filter(|p| !p.as_os_str().is_empty());
+    load_arm_setup(path)
+        .with_context(|| format!("parameter arm_config = '{}'", p.arm_config.display()))
+}
+
+/// The identifier of the parameters: their `ioc` settings with the arm config's solver.
+fn identifier(args: &RosArgs, setup: &ArmSetup) -> IocIdentifier {
+    let p = &args.params;
+    let mut ioc = p.ioc.clone();
+    ioc.ipm = setup.solver.clone();
+    IocIdentifier::new(setup.arm, ioc, p.bar_x, p.method)
 }
 
 pub fn run_node(args: &NodeArgs) -> anyhow::Result<()> {
-    let ros = parse_ros_args(
-        &args.ros_args,
-        domain_env().as_deref(),
-        Some(Path::new(DEFAULT_PARAMS)),
-    )?;
-    let id = identifier(&ros)?;
+    let ros = parse_ros_args(&args.ros_args, domain_env().as_deref(), None)?;
+    let setup = arm_setup(&ros)?;
+    let id = identifier(&ros, &setup);
     let target = id.target();
-    let summary = super::ros::run(ros, target, Arc::new(id))?;
+    let summary = crate::ros::run(ros, target, Arc::new(id))?;
     if summary.abandoned > 0 {
         eprintln!(
             "{} queued segments were reported unfinished at shutdown",
@@ -95,16 +102,17 @@ pub fn run_node(args: &NodeArgs) -> anyhow::Result<()> {
 
 pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
     let mut ros_args = vec!["--ros-args".to_string()];
-    if args.params_file.exists() || args.params_file != Path::new(DEFAULT_PARAMS) {
+    if let Some(file) = &args.params_file {
         ros_args.push("--params-file".into());
-        ros_args.push(args.params_file.display().to_string());
+        ros_args.push(file.display().to_string());
     }
     for p in &args.params {
         ros_args.push("-p".into());
         ros_args.push(p.clone());
     }
     let ros = parse_ros_args(&ros_args, None, None)?;
-    let id = identifier(&ros)?;
+    let setup = arm_setup(&ros)?;
+    let id = identifier(&ros, &setup);
     let pipeline = Pipeline::new(ros.params.segmenter.clone(), id.target(), ros.params.method)?;
     let opts = ReplayOptions {
         topic: args.topic.clone(),
@@ -125,7 +133,19 @@ pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
     }
     print!("{}", summary_table(&outcome));
     if let Some(path) = &args.report {
-        let json = serde_json::to_string_pretty(&outcome.report())?;
+        let mut params = ros.params.clone();
+        params.ioc.ipm = setup.solver.clone();
+        let report = Report {
+            run: RunInfo::new(
+                "replay",
+                &setup.source,
+                &setup.arm,
+                &params,
+                &[("ioc.seed", params.ioc.seed)],
+            ),
+            ..outcome.report()
+        };
+        let json = serde_json::to_string_pretty(&report)?;
         std::fs::write(path, json + "\n")
             .with_context(|| format!("writing the report {}", path.display()))?;
         println!("report: {}", path.display());
@@ -134,7 +154,7 @@ pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
         println!("recording: {}", path.display());
     }
     if let Some(dir) = &args.plot {
-        let files = super::figure::write_all(
+        let files = crate::replay::figure::write_all(
             dir,
             &outcome.results,
             ros.params.segmenter.joint_names.clone(),
@@ -149,7 +169,7 @@ pub fn run_play(args: &PlayArgs) -> anyhow::Result<()> {
     if !(args.wait.is_finite() && args.wait >= 0.0) {
         anyhow::bail!("--wait {}: must be a number of seconds >= 0", args.wait);
     }
-    let s = super::play::play(
+    let s = crate::replay::play::play(
         &args.bag,
         &args.topic,
         args.rate,

@@ -7,11 +7,10 @@
 //! and best-effort publishers alike; `CostWeights` are reliable and transient local, so a
 //! late subscriber still gets the recent ones.
 
-use super::dispatch::{Dispatcher, Sink};
-use super::outputs::{self, Health};
 use super::params::{LogLevel, RosArgs};
-use super::pipeline::{Pipeline, SegmentIdentifier, SegmentResult};
 use crate::msgs::{CostWeights, DiagnosticArray, JointState, JointTrajectory, RosMessage};
+use crate::pipeline::outputs::{self, Health};
+use crate::pipeline::{Dispatcher, Pipeline, SegmentIdentifier, SegmentResult, Sink};
 use crate::report::SegmentStatus;
 use crate::segment::{DropKind, PointingTarget};
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};

@@ -4,10 +4,9 @@
 //! Every submitted segment produces exactly one result through the sink: its
 //! identification, or a rejection when the queue is full or the node is shutting down.
 
-use super::pipeline::{complete, Identified, SegmentIdentifier, SegmentResult, Work};
-use crate::report::{Method, SegmentReport, SegmentStatus};
+use super::stream::{complete, rejected, span, SegmentIdentifier, SegmentResult, Work};
+use crate::report::{Method, SegmentStatus};
 use crate::segment::Segment;
-use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use tokio::sync::mpsc;
@@ -43,36 +42,6 @@ pub struct Dispatcher {
     worker: JoinHandle<()>,
 }
 
-fn rejected(
-    method: Method,
-    origin: Option<f64>,
-    segment: &Segment,
-    reason: String,
-) -> SegmentResult {
-    let report = SegmentReport {
-        id: 0,
-        start: 0.0,
-        end: 0.0,
-        status: SegmentStatus::Rejected,
-        reason,
-        weights: BTreeMap::new(),
-        weight_std: BTreeMap::new(),
-        rmse_deg: None,
-        solve_time_s: 0.0,
-        doc_solves: 0,
-        method,
-        singular_values: Vec::new(),
-    };
-    complete(
-        origin,
-        segment,
-        Identified {
-            report,
-            reconstruction: None,
-        },
-    )
-}
-
 impl Dispatcher {
     /// Starts the worker on the current tokio runtime. `capacity` (>= 1) bounds the
     /// segments waiting for identification.
@@ -94,6 +63,7 @@ impl Dispatcher {
                             method,
                             job.origin,
                             &job.segment,
+                            SegmentStatus::Rejected,
                             "not identified: the node shut down first".to_string(),
                         ));
                         continue;
@@ -102,19 +72,18 @@ impl Dispatcher {
                     let job = Arc::new(job);
                     let j = job.clone();
                     let result = tokio::task::spawn_blocking(move || {
-                        let identified = id.identify(&j.segment);
-                        complete(j.origin, &j.segment, identified)
+                        let identified = id.identify(&j.segment, span(j.origin, &j.segment));
+                        complete(&j.segment, identified)
                     })
                     .await;
                     let result = result.unwrap_or_else(|e| {
-                        let mut r = rejected(
+                        rejected(
                             method,
                             job.origin,
                             &job.segment,
+                            SegmentStatus::Failed,
                             format!("identification crashed: {e}"),
-                        );
-                        r.report.status = SegmentStatus::Failed;
-                        r
+                        )
                     });
                     finished.fetch_add(1, Ordering::SeqCst);
                     sink(result);
@@ -169,7 +138,13 @@ impl Dispatcher {
                             (job, "not identified: the node is shutting down".to_string())
                         }
                     };
-                    (self.sink)(rejected(self.method, job.origin, &job.segment, reason));
+                    (self.sink)(rejected(
+                        self.method,
+                        job.origin,
+                        &job.segment,
+                        SegmentStatus::Rejected,
+                        reason,
+                    ));
                 }
             }
         }

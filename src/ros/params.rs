@@ -47,7 +47,9 @@ pub enum ParamError {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct NodeParams {
-    /// Arm model file (sections `arm`, `limits`, `costs`).
+    /// Arm model file (sections `arm`, `limits`, `costs`, `solver`). Empty: the built-in
+    /// config/arm.yaml. A relative path in a parameter file is relative to that file; on
+    /// the command line (`-p arm_config:=...`), to the working directory.
     pub arm_config: PathBuf,
     /// x of the vertical bar pointing movements end on (m).
     pub bar_x: f64,
@@ -61,14 +63,15 @@ pub struct NodeParams {
     /// On Ctrl-C, time given to queued identifications before they are reported unfinished.
     pub shutdown_grace_s: f64,
     pub segmenter: SegmenterSettings,
-    /// The identification (`crate::ioc`): grid nodes, budgets, solver settings.
+    /// The identification (`crate::ioc`): grid nodes, budgets, tolerances. Its DOC solver is
+    /// the `solver` section of `arm_config`.
     pub ioc: IocSettings,
 }
 
 impl Default for NodeParams {
     fn default() -> Self {
         Self {
-            arm_config: PathBuf::from("config/arm.yaml"),
+            arm_config: PathBuf::new(),
             bar_x: 0.55,
             method: Method::Rioc,
             frame_id: String::new(),
@@ -228,38 +231,85 @@ fn merge(dst: &mut Mapping, src: &Mapping) {
 /// The `ros__parameters` of the entries of a parameter file that apply to this node
 /// (`/**`, `**`, the node's name, or its fully qualified name), in file order.
 fn params_from_file(path: &Path, node: &str, fq: &str) -> Result<Mapping, ParamError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ParamError::File {
+        path: path.to_path_buf(),
+        problem: e.to_string(),
+    })?;
+    let mut out = params_from_text(&text, path, node, fq, false)?;
+    // A relative arm_config is relative to the file that names it.
+    let key = Value::String("arm_config".into());
+    if let Some(Value::String(arm)) = out.get(&key) {
+        let arm = Path::new(arm);
+        if !arm.as_os_str().is_empty() && arm.is_relative() {
+            let base = path.parent().unwrap_or(Path::new(""));
+            let joined = base.join(arm).display().to_string();
+            out.insert(key, Value::String(joined));
+        }
+    }
+    Ok(out)
+}
+
+/// The parameters of the built-in config/node.yaml (its `arm_config` is the built-in arm).
+fn builtin_params(node: &str, fq: &str) -> Result<Mapping, ParamError> {
+    let shown = Path::new(crate::config::BUILTIN_NODE_NAME);
+    let mut out = params_from_text(crate::config::BUILTIN_NODE_YAML, shown, node, fq, true)?;
+    out.remove(Value::String("arm_config".into()));
+    Ok(out)
+}
+
+fn params_from_text(
+    text: &str,
+    path: &Path,
+    node: &str,
+    fq: &str,
+    builtin: bool,
+) -> Result<Mapping, ParamError> {
     let fail = |problem: String| ParamError::File {
         path: path.to_path_buf(),
         problem,
     };
-    let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
-    let doc: Value = serde_yaml::from_str(&text).map_err(|e| fail(e.to_string()))?;
+    let doc: Value = serde_yaml::from_str(text).map_err(|e| fail(e.to_string()))?;
     let Value::Mapping(top) = doc else {
         return Err(fail(
             "expected a map of node names to `ros__parameters`".into(),
         ));
     };
     let mut out = Mapping::new();
+    let mut found = Vec::new();
+    let mut matched = false;
     for (key, entry) in &top {
         let Some(key) = key.as_str() else {
             return Err(fail(format!("node key {key:?} is not a string")));
         };
+        found.push(key.to_string());
         let applies = matches!(key, "/**" | "**") || key == node || key == fq;
         if !applies {
             continue;
         }
+        matched = true;
         match entry.get("ros__parameters") {
             Some(Value::Mapping(p)) => merge(&mut out, p),
             Some(Value::Null) => {}
             _ => return Err(fail(format!("entry '{key}' has no `ros__parameters:` map"))),
         }
     }
+    if !matched && !builtin {
+        return Err(fail(format!(
+            "no section for this node ('{node}', '{fq}', '/**' or '**'); sections found: {}",
+            if found.is_empty() {
+                "none".to_string()
+            } else {
+                found.join(", ")
+            }
+        )));
+    }
     Ok(out)
 }
 
 /// Parses `rioc node` arguments (`args` excludes the program and subcommand) with
-/// `ROS_DOMAIN_ID` from `domain_env`. Without `--params-file`, `default_params_file` (the
-/// repository's config/node.yaml) is read when it exists.
+/// `ROS_DOMAIN_ID` from `domain_env`. Without `--params-file`, `default_params_file` is
+/// read, or without it the built-in config/node.yaml. A parameter file without a section
+/// for this node is an error that lists the sections it has.
 pub fn parse_ros_args(
     args: &[String],
     domain_env: Option<&str>,
@@ -369,8 +419,9 @@ pub fn parse_ros_args(
     let fq = join(&namespace, &node_name);
     let mut tree = Mapping::new();
     if files.is_empty() {
-        if let Some(p) = default_params_file.filter(|p| p.exists()) {
-            files.push(p.to_path_buf());
+        match default_params_file {
+            Some(p) => files.push(p.to_path_buf()),
+            None => merge(&mut tree, &builtin_params(&node_name, &fq)?),
         }
     }
     for f in &files {

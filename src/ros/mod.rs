@@ -1,0 +1,12 @@
+//! ROS 2 on DDS: the `rioc` node and the ROS 2 command-line conventions it follows.
+//!
+//! - [`node`]: the DDS node (ros2-client): `joint_states` in; cost weights, reconstructions
+//!   and diagnostics out, the [`crate::pipeline`] in between.
+//! - [`params`]: the node's parameters and the rcl `--ros-args` parser (`-p`,
+//!   `--params-file`, `-r`, `--log-level`), names resolved as rcl does.
+
+pub mod node;
+pub mod params;
+
+pub use node::{run, NodeError};
+pub use params::{parse_ros_args, NodeParams, ParamError, RosArgs};
