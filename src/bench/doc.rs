@@ -20,9 +20,10 @@ use std::time::Instant;
 /// Arguments of `rioc bench doc`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct DocBenchArgs {
-    /// Arm configuration (sections `arm`, `limits`, `costs`).
-    #[arg(long, default_value = "config/arm.yaml")]
-    pub config: PathBuf,
+    /// Arm configuration (sections `arm`, `limits`, `costs`); without it, the built-in
+    /// config/arm.yaml.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
     /// Grid sizes N (number of intervals), comma separated.
     #[arg(long, value_delimiter = ',', default_value = "25,50,100,200,400")]
     pub nodes: Vec<usize>,
@@ -36,9 +37,12 @@ pub struct DocBenchArgs {
     /// Skip the IPOPT side (no Python needed).
     #[arg(long)]
     pub no_ipopt: bool,
-    /// The IPOPT timing script.
-    #[arg(long, default_value = "tests/reference/bench_ipopt.py")]
-    pub ipopt_script: PathBuf,
+    /// The folder of the Python references (the repository's tests/reference, which holds
+    /// bench_ipopt.py); default `$RIOC_REFERENCE_DIR`, else tests/reference of the working
+    /// directory or of the source tree rioc was built from. Without it (or without Python)
+    /// only rioc's own columns are printed, with a note.
+    #[arg(long, env = "RIOC_REFERENCE_DIR")]
+    pub reference_dir: Option<PathBuf>,
     /// Python interpreter with casadi; default `$RIOC_PYTHON`, else `.venv/bin/python`.
     #[arg(long)]
     pub python: Option<PathBuf>,
@@ -113,6 +117,40 @@ pub fn time_ours(
     })
 }
 
+/// The IPOPT timing script and the interpreter to run it, or why they are not available.
+fn ipopt_reference(args: &DocBenchArgs) -> Result<(PathBuf, PathBuf), String> {
+    let candidates: Vec<PathBuf> = match &args.reference_dir {
+        Some(dir) => vec![dir.clone()],
+        None => vec![
+            PathBuf::from("tests/reference"),
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/reference"),
+        ],
+    };
+    let script = candidates
+        .iter()
+        .map(|d| d.join("bench_ipopt.py"))
+        .find(|p| p.is_file())
+        .ok_or_else(|| {
+            format!(
+                "bench_ipopt.py not found in {}; pass --reference-dir or set RIOC_REFERENCE_DIR",
+                candidates
+                    .iter()
+                    .map(|d| d.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })?;
+    let python = python_interpreter(args.python.as_deref());
+    if args.python.is_none() && !python.exists() {
+        return Err(format!(
+            "no Python interpreter with casadi ({} does not exist); pass --python or set \
+             RIOC_PYTHON",
+            python.display()
+        ));
+    }
+    Ok((python, script))
+}
+
 fn python_interpreter(explicit: Option<&Path>) -> PathBuf {
     if let Some(p) = explicit {
         return p.to_path_buf();
@@ -126,10 +164,10 @@ fn python_interpreter(explicit: Option<&Path>) -> PathBuf {
 /// Runs the IPOPT script on all cases at once; returns one timing per case.
 pub fn time_ipopt(
     args: &DocBenchArgs,
+    (python, script): (&Path, &Path),
     config_path: &Path,
     specs: &[DocSpec],
 ) -> anyhow::Result<Vec<SideTiming>> {
-    let python = python_interpreter(args.python.as_deref());
     let cases: Vec<serde_json::Value> = specs
         .iter()
         .map(|s| {
@@ -142,8 +180,8 @@ pub fn time_ipopt(
         "cases": cases,
         "repeat": args.repeat,
     });
-    let mut child = Command::new(&python)
-        .arg(&args.ipopt_script)
+    let mut child = Command::new(python)
+        .arg(script)
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -153,7 +191,7 @@ pub fn time_ipopt(
                 "starting {} {} (set --python or RIOC_PYTHON to an interpreter with casadi, \
                  or pass --no-ipopt)",
                 python.display(),
-                args.ipopt_script.display()
+                script.display()
             )
         })?;
     child
@@ -168,7 +206,7 @@ pub fn time_ipopt(
     if !out.status.success() {
         bail!(
             "{} failed ({}): {}",
-            args.ipopt_script.display(),
+            script.display(),
             out.status,
             String::from_utf8_lossy(&out.stderr).trim()
         );
@@ -278,8 +316,13 @@ pub fn run(args: &DocBenchArgs) -> anyhow::Result<()> {
     if args.backend.is_empty() {
         bail!("--backend needs at least one back end");
     }
-    let config = ArmConfig::load(&args.config)
-        .with_context(|| format!("loading {}", args.config.display()))?;
+    let config = match &args.config {
+        Some(path) => {
+            ArmConfig::load(path).with_context(|| format!("loading {}", path.display()))?
+        }
+        None => ArmConfig::from_yaml_str(crate::config::BUILTIN_ARM_YAML)
+            .context(crate::config::BUILTIN_ARM_NAME)?,
+    };
     let specs: Vec<DocSpec> = args
         .nodes
         .iter()
@@ -305,9 +348,28 @@ pub fn run(args: &DocBenchArgs) -> anyhow::Result<()> {
         });
     }
     if !args.no_ipopt {
-        let timings = time_ipopt(args, &args.config, &specs)?;
-        for (row, t) in rows.iter_mut().zip(timings) {
-            row.ipopt = Some(t);
+        match ipopt_reference(args) {
+            Ok((python, script)) => {
+                // The script reads the arm from a file: the built-in one goes to a temp file.
+                let config_path = match &args.config {
+                    Some(path) => path.clone(),
+                    None => {
+                        let p = std::env::temp_dir()
+                            .join(format!("rioc-bench-arm-{}.yaml", std::process::id()));
+                        std::fs::write(&p, crate::config::BUILTIN_ARM_YAML)
+                            .with_context(|| format!("writing {}", p.display()))?;
+                        p
+                    }
+                };
+                let timings = time_ipopt(args, (&python, &script), &config_path, &specs);
+                if args.config.is_none() {
+                    let _ = std::fs::remove_file(&config_path);
+                }
+                for (row, t) in rows.iter_mut().zip(timings?) {
+                    row.ipopt = Some(t);
+                }
+            }
+            Err(why) => eprintln!("note: IPOPT columns omitted: {why}"),
         }
     }
     print!("{}", format_table(&rows));

@@ -1,7 +1,10 @@
 //! `rioc doc`: solve one arm pointing DOC and print the optimal movement as JSON.
 
 use super::args::{checked_weights, count};
-use super::{load_setup, parse_finite, parse_positive};
+use super::{
+    check_bar_reachable, check_output_file, load_setup, parse_finite, parse_positive, Finish,
+};
+use crate::ipm::SolveStatus;
 use crate::arm::{ArmDoc, CostTerm, DocSpec, NUM_COSTS};
 use crate::ipm::Workspace;
 use anyhow::Context;
@@ -86,9 +89,13 @@ pub fn spec_from_args(args: &DocArgs) -> anyhow::Result<(DocSpec, bool)> {
     Ok((spec, normalized))
 }
 
-/// Runs `rioc doc`.
-pub fn run(args: &DocArgs) -> anyhow::Result<()> {
+/// Runs `rioc doc`: [`Finish::Success`] when the DOC is solved (or acceptable), else
+/// [`Finish::Unsuccessful`] with the status; the JSON is written in both cases.
+pub fn run(args: &DocArgs) -> anyhow::Result<Finish> {
     let (spec, normalized) = spec_from_args(args)?;
+    if let Some(out) = &args.out {
+        check_output_file("--out", out)?;
+    }
     if normalized {
         eprintln!(
             "note: --weights did not sum to 1; normalised to {:?}",
@@ -97,6 +104,7 @@ pub fn run(args: &DocArgs) -> anyhow::Result<()> {
     }
     let setup = load_setup(args.config.as_deref())?;
     let (cfg, settings) = (setup.arm, setup.solver);
+    check_bar_reachable("--bar-x", spec.bar_x, &cfg)?;
     let doc = ArmDoc::new(&cfg, &spec)?;
     let mut ws = Workspace::new(&doc, &settings)?;
     let sol = ws.solve(&doc, None);
@@ -129,5 +137,8 @@ pub fn run(args: &DocArgs) -> anyhow::Result<()> {
             .with_context(|| format!("writing {}", path.display()))?,
         None => println!("{text}"),
     }
-    Ok(())
+    Ok(match out.status {
+        SolveStatus::Solved | SolveStatus::Acceptable => Finish::Success,
+        status => Finish::Unsuccessful(format!("the DOC was not solved: status {status:?}")),
+    })
 }

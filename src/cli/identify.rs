@@ -1,6 +1,6 @@
 //! `rioc identify`: the cost weights of one observed movement (a CSV file).
 
-use super::{load_setup, parse_finite};
+use super::{check_bar_reachable, check_output_file, load_setup, parse_finite, Finish};
 use crate::arm::CostTerm;
 use crate::ioc::{self, csv, Identification, Observation};
 use crate::plot::{self, IdentificationFigure, Series, WeightBar};
@@ -36,16 +36,37 @@ pub struct IdentifyArgs {
     pub plot: Option<PathBuf>,
 }
 
-/// Runs `rioc identify`. The report is written even when the identification fails; the
-/// command then returns an error carrying the reason.
-pub fn run(args: &IdentifyArgs) -> anyhow::Result<()> {
+/// Largest DOC grid of `identify` relative to the observation: N above this many times the
+/// samples interpolates far below the data's resolution and only costs time.
+pub const MAX_NODES_PER_SAMPLE: usize = 4;
+
+/// Runs `rioc identify`. The report is written whatever the status; the command is
+/// [`Finish::Success`] only when the identification converged.
+pub fn run(args: &IdentifyArgs) -> anyhow::Result<Finish> {
+    if let Some(out) = &args.out {
+        check_output_file("--out", out)?;
+    }
+    if let Some(plot) = &args.plot {
+        check_output_file("--plot", plot)?;
+    }
     let setup = load_setup(args.config.as_deref())?;
     let (cfg, mut settings) = (setup.arm, setup.ioc);
     if let Some(n) = args.nodes {
         settings.nodes = n;
         settings.validate().context("--nodes")?;
     }
+    check_bar_reachable("--bar-x", args.bar_x, &cfg)?;
     let obs = csv::read_observation(&args.input)?;
+    let max_nodes = MAX_NODES_PER_SAMPLE * obs.t.len();
+    if settings.nodes > max_nodes {
+        bail!(
+            "--nodes {}: more than {MAX_NODES_PER_SAMPLE} x the {} samples of {} (at most {max_nodes}); \
+             a finer grid than the data only costs time",
+            settings.nodes,
+            obs.t.len(),
+            args.input.display()
+        );
+    }
     let id = ioc::identify(&cfg, &settings, &obs, args.bar_x, args.method);
 
     let report = Report {
@@ -82,10 +103,15 @@ pub fn run(args: &IdentifyArgs) -> anyhow::Result<()> {
         plot::write_svg(path, &figure(title, &shown, &id, None))
             .with_context(|| format!("cannot draw {}", path.display()))?;
     }
-    if id.report.status == SegmentStatus::Failed {
-        bail!("identification failed: {}", id.report.reason);
-    }
-    Ok(())
+    Ok(if id.report.status != SegmentStatus::Converged {
+        Finish::Unsuccessful(format!(
+            "identification {}: {}",
+            status_text(&id),
+            id.report.reason
+        ))
+    } else {
+        Finish::Success
+    })
 }
 
 fn status_text(id: &Identification) -> String {

@@ -4,6 +4,7 @@
 
 pub mod args;
 pub mod bench;
+pub mod config;
 pub mod doc;
 pub mod identify;
 pub mod node;
@@ -17,6 +18,85 @@ use std::path::Path;
 /// The shipped configuration file, relative to the repository root. Commands take
 /// `--config FILE`; without it they use the compiled-in copy of this file.
 pub const DEFAULT_CONFIG: &str = "config/arm.yaml";
+
+/// How a command that ran to its end went. `rioc` exits 0 for [`Finish::Success`], 1 for
+/// [`Finish::Unsuccessful`] (its output is written all the same) and 2 for an error (bad
+/// usage or input, nothing computed).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Finish {
+    Success,
+    /// The computation ran but did not succeed; the message says why.
+    Unsuccessful(String),
+}
+
+impl Finish {
+    /// The process exit code: 0 or 1.
+    pub fn code(&self) -> u8 {
+        match self {
+            Finish::Success => 0,
+            Finish::Unsuccessful(_) => 1,
+        }
+    }
+}
+
+/// An error's message with its causes, each cause only when its text is not already in
+/// the message (error types that print their source would otherwise repeat it).
+pub fn error_text(e: &anyhow::Error) -> String {
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !text.contains(&c) {
+            text.push_str(": ");
+            text.push_str(&c);
+        }
+    }
+    text
+}
+
+/// Checks, before any work, that an output file can be created: its folder exists and it
+/// is not a folder itself. `option` names the command-line option.
+pub fn check_output_file(option: &str, path: &Path) -> anyhow::Result<()> {
+    if path.is_dir() {
+        anyhow::bail!("{option} {}: is a directory", path.display());
+    }
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !parent.is_dir() {
+        anyhow::bail!(
+            "{option} {}: the folder {} does not exist",
+            path.display(),
+            parent.display()
+        );
+    }
+    Ok(())
+}
+
+/// Checks, before any work, that an output folder exists or can be created (its parent
+/// exists).
+pub fn check_output_dir(option: &str, path: &Path) -> anyhow::Result<()> {
+    if path.is_dir() {
+        return Ok(());
+    }
+    if path.exists() {
+        anyhow::bail!("{option} {}: exists and is not a folder", path.display());
+    }
+    check_output_file(option, path)
+}
+
+/// Checks, before any work, that a vertical bar at `bar_x` can be reached by the arm's
+/// fingertip (`|bar_x| <= l1 + l2`).
+pub fn check_bar_reachable(option: &str, bar_x: f64, arm: &ArmConfig) -> anyhow::Result<()> {
+    let reach = arm.arm.l1 + arm.arm.l2;
+    if bar_x.abs() > reach {
+        anyhow::bail!(
+            "{option} = {bar_x} m: the bar is out of reach of the arm (|bar_x| must be <= \
+             l1 + l2 = {reach} m)"
+        );
+    }
+    Ok(())
+}
 
 /// Loads the arm (sections `arm`, `limits`, `costs`) and the identification settings
 /// (section `ioc`, its DOC solver from section `solver`) from one YAML configuration file.

@@ -2,7 +2,9 @@
 
 use crate::config::{load_arm_setup, ArmSetup};
 use crate::pipeline::{IocIdentifier, Pipeline};
-use crate::replay::{replay, summary_table, ReplayOptions};
+use crate::replay::{replay, summary_table, ReplayOptions, ReplayOutcome};
+use crate::report::SegmentStatus;
+use super::{check_bar_reachable, check_output_dir, check_output_file, Finish};
 use crate::report::{Report, RunInfo};
 use crate::ros::{parse_ros_args, RosArgs};
 use anyhow::Context as _;
@@ -100,7 +102,19 @@ pub fn run_node(args: &NodeArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
+/// Runs `rioc replay`: [`Finish::Success`] when every pointing movement converged;
+/// [`Finish::Unsuccessful`] when one did not, when there was none, when no message had the
+/// configured joints, or when the bag is damaged (the messages before the damage are
+/// replayed and reported). Rejected (non-pointing) segments do not count against it.
+pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<Finish> {
+    for (option, path) in [("--report", &args.report), ("--record", &args.record)] {
+        if let Some(p) = path {
+            check_output_file(option, p)?;
+        }
+    }
+    if let Some(dir) = &args.plot {
+        check_output_dir("--plot", dir)?;
+    }
     let mut ros_args = vec!["--ros-args".to_string()];
     if let Some(file) = &args.params_file {
         ros_args.push("--params-file".into());
@@ -113,6 +127,7 @@ pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
     let ros = parse_ros_args(&ros_args, None, None)?;
     let setup = arm_setup(&ros)?;
     let id = identifier(&ros, &setup);
+    check_bar_reachable("parameter bar_x", ros.params.bar_x, &setup.arm)?;
     let pipeline = Pipeline::new(ros.params.segmenter.clone(), id.target(), ros.params.method)?;
     let opts = ReplayOptions {
         topic: args.topic.clone(),
@@ -130,6 +145,29 @@ pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
     }
     for e in &outcome.drop_examples {
         eprintln!("dropped {e}");
+    }
+    let missing = outcome
+        .segmenter
+        .dropped
+        .get(&crate::segment::DropKind::MissingJoint)
+        .copied()
+        .unwrap_or(0);
+    let names = &ros.params.segmenter.joint_names;
+    let names_hint = if missing > 0 {
+        let seen = &outcome.joint_names_seen;
+        let suggestion = seen.iter().take(2).cloned().collect::<Vec<_>>().join(",");
+        format!(
+            "{missing} messages lack the joints [{}] (segmenter.joint_names); the messages name \
+             the joints [{}]: set them with -p segmenter.joint_names:=[{suggestion}] (or pick \
+             another --topic)",
+            names.join(", "),
+            seen.join(", ")
+        )
+    } else {
+        String::new()
+    };
+    if !names_hint.is_empty() {
+        eprintln!("note: {names_hint}");
     }
     print!("{}", summary_table(&outcome));
     if let Some(path) = &args.report {
@@ -153,6 +191,7 @@ pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
     if let Some(path) = &args.record {
         println!("recording: {}", path.display());
     }
+    let finish = replay_finish(&outcome, &args.topic, &names_hint);
     if let Some(dir) = &args.plot {
         let files = crate::replay::figure::write_all(
             dir,
@@ -161,7 +200,50 @@ pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
         )?;
         println!("{} figures in {}", files, dir.display());
     }
-    Ok(())
+    Ok(finish)
+}
+
+/// The exit verdict of a replay (see [`run_replay`]).
+fn replay_finish(outcome: &ReplayOutcome, topic: &str, names_hint: &str) -> Finish {
+    let pointing: Vec<_> = outcome
+        .results
+        .iter()
+        .filter(|r| r.report.status != SegmentStatus::Rejected)
+        .collect();
+    let not_converged: Vec<String> = pointing
+        .iter()
+        .filter(|r| r.report.status != SegmentStatus::Converged)
+        .map(|r| format!("segment {} {:?}", r.report.id, r.report.status).to_lowercase())
+        .collect();
+    if let Some(d) = &outcome.damage {
+        return Finish::Unsuccessful(format!("the bag is damaged: {d}"));
+    }
+    if outcome.segmenter.accepted == 0 {
+        let why = if names_hint.is_empty() {
+            format!(
+                "none of the {} messages on {topic} was usable (see the dropped reasons)",
+                outcome.messages
+            )
+        } else {
+            names_hint.to_string()
+        };
+        return Finish::Unsuccessful(format!("no message matched: {why}"));
+    }
+    if pointing.is_empty() {
+        return Finish::Unsuccessful(format!(
+            "no pointing movement found on {topic} ({} segments, all rejected)",
+            outcome.results.len()
+        ));
+    }
+    if !not_converged.is_empty() {
+        return Finish::Unsuccessful(format!(
+            "{} of {} pointing movements did not converge: {}",
+            not_converged.len(),
+            pointing.len(),
+            not_converged.join(", ")
+        ));
+    }
+    Finish::Success
 }
 
 pub fn run_play(args: &PlayArgs) -> anyhow::Result<()> {

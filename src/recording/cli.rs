@@ -1,17 +1,17 @@
 //! `rioc synth-bag`: make a synthetic recording (rosbag2 MCAP) and its ground truth.
 
 use super::{build, RecordingSettings};
-use crate::cli::{load_config, parse_nonnegative, parse_positive, DEFAULT_CONFIG};
+use crate::cli::{load_setup, parse_nonnegative, parse_positive};
 use anyhow::Context as _;
 use std::path::{Path, PathBuf};
 
 /// Write a recording of DOC pointing movements with rests and returns, and its truth.
 #[derive(Debug, Clone, clap::Args)]
 pub struct SynthBagArgs {
-    /// Arm configuration (sections `arm`, `limits`, `costs`, optional `ioc` for the DOC
-    /// solver settings).
-    #[arg(long, default_value = DEFAULT_CONFIG)]
-    pub config: PathBuf,
+    /// Arm configuration (sections `arm`, `limits`, `costs`, `solver` for the DOC solver);
+    /// without it, the built-in config/arm.yaml.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
     /// Scenario file (YAML, fields of `RecordingSettings`; missing ones take the defaults,
     /// which config/recording.yaml spells out). Default: the built-in scenario.
     #[arg(long)]
@@ -70,7 +70,10 @@ impl SynthBagArgs {
 
     /// The command line that makes this recording again, with every setting explicit.
     pub fn command(&self, s: &RecordingSettings) -> String {
-        let mut c = format!("rioc synth-bag --config {}", self.config.display());
+        let mut c = "rioc synth-bag".to_string();
+        if let Some(p) = &self.config {
+            c.push_str(&format!(" --config {}", p.display()));
+        }
         if let Some(p) = &self.scenario {
             c.push_str(&format!(" --scenario {}", p.display()));
         }
@@ -88,7 +91,8 @@ impl SynthBagArgs {
 
 /// Runs `rioc synth-bag`.
 pub fn run(args: &SynthBagArgs) -> anyhow::Result<()> {
-    let (cfg, ioc) = load_config(&args.config)?;
+    let setup = load_setup(args.config.as_deref())?;
+    let (cfg, ioc) = (setup.arm, setup.ioc);
     let settings = args.settings()?;
     let recording = build(&cfg, &ioc.ipm, &settings).context("cannot make the recording")?;
     recording

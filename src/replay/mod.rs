@@ -72,6 +72,9 @@ pub struct ReplayOutcome {
     pub damage: Option<String>,
     /// Messages whose bytes did not decode as JointState (skipped).
     pub undecodable: usize,
+    /// The joint names the messages carried (the first few distinct ones, sorted), to hint
+    /// at `segmenter.joint_names` when they do not match.
+    pub joint_names_seen: Vec<String>,
 }
 
 impl ReplayOutcome {
@@ -184,7 +187,13 @@ pub fn replay(
         }
         Ok(())
     };
+    let mut names_seen = std::collections::BTreeSet::new();
     for (log_time, msg) in &read.messages {
+        for n in &msg.name {
+            if names_seen.len() < 16 {
+                names_seen.insert(n.clone());
+            }
+        }
         last_log_time = *log_time;
         let (status, work) = pipeline.push_joint_state(msg, *log_time as f64 * 1e-9);
         if let Err(reason) = status {
@@ -238,6 +247,7 @@ pub fn replay(
         drop_examples,
         damage: read.damage,
         undecodable: read.undecodable.len(),
+        joint_names_seen: names_seen.into_iter().collect(),
     })
 }
 
