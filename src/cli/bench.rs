@@ -44,16 +44,16 @@ pub struct IocBenchArgs {
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// DOC grid intervals N.
-    #[arg(long, default_value_t = 50)]
+    #[arg(long, default_value_t = 50, allow_hyphen_values = true)]
     pub nodes: usize,
     /// Noise on the observed angles (degrees, standard deviation).
-    #[arg(long, default_value_t = 0.5, value_parser = parse_nonnegative)]
+    #[arg(long, default_value_t = 0.5, value_parser = parse_nonnegative, allow_hyphen_values = true)]
     pub noise_deg: f64,
     /// Seed of the noise (movement k uses seed + k).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true)]
     pub seed: u64,
     /// Sampling rate of the synthetic observations (Hz).
-    #[arg(long, default_value_t = 100.0, value_parser = parse_positive)]
+    #[arg(long, default_value_t = 100.0, value_parser = parse_positive, allow_hyphen_values = true)]
     pub rate: f64,
     /// Only run RIOC (skip the slow baseline).
     #[arg(long)]
@@ -63,10 +63,10 @@ pub struct IocBenchArgs {
     pub optimizer: Optimizer,
     /// DOC-solve budget of each identification (both methods): large, so that the bilevel
     /// baseline stops on its own convergence test rather than on the budget.
-    #[arg(long, default_value_t = 20_000)]
+    #[arg(long, default_value_t = 20_000, allow_hyphen_values = true)]
     pub max_doc_solves: usize,
     /// Wall-time budget of each identification (both methods), seconds.
-    #[arg(long, default_value_t = 300.0, value_parser = parse_positive)]
+    #[arg(long, default_value_t = 300.0, value_parser = parse_positive, allow_hyphen_values = true)]
     pub max_wall_time_s: f64,
     /// Write the per-movement results as JSON here.
     #[arg(long)]

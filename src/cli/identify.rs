@@ -23,7 +23,7 @@ pub struct IdentifyArgs {
     #[arg(long, value_parser = parse_finite, allow_hyphen_values = true)]
     pub bar_x: f64,
     /// DOC grid intervals N (default: the config's `ioc.nodes`, 50).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub nodes: Option<usize>,
     /// Identification method.
     #[arg(long, value_enum, default_value_t = Method::Rioc)]

@@ -57,13 +57,13 @@ pub struct PlayArgs {
     /// A rosbag2 `.mcap` file or a bag folder with metadata.yaml.
     pub bag: PathBuf,
     /// Speed factor: 2 plays twice as fast as recorded.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub rate: f64,
     /// The sensor_msgs/JointState topic to publish (same name on DDS).
     #[arg(long, default_value = "/joint_states")]
     pub topic: String,
     /// Wait up to this many seconds for a subscriber before starting.
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, default_value_t = 5.0, allow_hyphen_values = true)]
     pub wait: f64,
 }
 
@@ -166,7 +166,8 @@ pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<Finish> {
     } else {
         String::new()
     };
-    if !names_hint.is_empty() {
+    if !names_hint.is_empty() && outcome.segmenter.accepted > 0 {
+        // (When nothing was accepted the verdict below says it, once.)
         eprintln!("note: {names_hint}");
     }
     print!("{}", summary_table(&outcome));

@@ -29,6 +29,9 @@ pub struct DocEvaluator {
     last: Option<([f64; NUM_GAMMA], Solution, f64)>,
     doc_solves: u32,
     started: Instant,
+    /// The identification's wall-time budget and the solver's own limit per solve (s).
+    budget_s: f64,
+    solve_wall_s: f64,
 }
 
 impl DocEvaluator {
@@ -106,6 +109,8 @@ impl DocEvaluator {
             last: None,
             doc_solves: 0,
             started,
+            budget_s: settings.max_wall_time_s,
+            solve_wall_s: settings.ipm.max_wall_time_s,
         })
     }
 
@@ -144,6 +149,10 @@ impl DocEvaluator {
                 _ => None,
             };
             self.doc_solves += 1;
+            // The identification's remaining wall time bounds each DOC solve too.
+            let mut ipm = self.workspace.settings().clone();
+            ipm.max_wall_time_s = self.solve_wall_s.min(self.budget_s - self.elapsed_s()).max(1e-3);
+            self.workspace.set_settings(&ipm)?;
             let sol = self.workspace.solve(&self.doc, warm);
             status = sol.status;
             if matches!(sol.status, SolveStatus::Solved | SolveStatus::Acceptable) {
