@@ -21,6 +21,14 @@ pub enum SegmentStatus {
 }
 
 impl SegmentStatus {
+    /// The name used in reports and messages (`converged`, `max_iterations`, ...).
+    pub fn name(self) -> String {
+        serde_json::to_value(self)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_else(|| format!("{self:?}"))
+    }
+
     /// The `status` constant used in `rioc_msgs/CostWeights`.
     pub fn code(self) -> u8 {
         match self {

@@ -86,14 +86,27 @@ fn every_subcommand_runs_from_an_empty_directory() {
 
     // The built-in configuration files are the shipped ones.
     let (arm, _) = expect_code(&dir, &["config", "print", "arm"], 0);
-    assert_eq!(arm, std::fs::read_to_string(repo().join("config/arm.yaml")).unwrap());
+    assert_eq!(
+        arm,
+        std::fs::read_to_string(repo().join("config/arm.yaml")).unwrap()
+    );
     let (node, _) = expect_code(&dir, &["config", "print", "node"], 0);
-    assert_eq!(node, std::fs::read_to_string(repo().join("config/node.yaml")).unwrap());
+    assert_eq!(
+        node,
+        std::fs::read_to_string(repo().join("config/node.yaml")).unwrap()
+    );
 
     let (doc, _) = expect_code(
         &dir,
         &[
-            "doc", "--q-init", "-1.4,0.2", "--bar-x", "0.55", "--duration", "1", "--weights",
+            "doc",
+            "--q-init",
+            "-1.4,0.2",
+            "--bar-x",
+            "0.55",
+            "--duration",
+            "1",
+            "--weights",
             WEIGHTS,
         ],
         0,
@@ -104,7 +117,9 @@ fn every_subcommand_runs_from_an_empty_directory() {
     synth_csv(&dir);
     expect_code(
         &dir,
-        &["identify", "--input", "obs.csv", "--bar-x", "0.55", "--out", "rep.json"],
+        &[
+            "identify", "--input", "obs.csv", "--bar-x", "0.55", "--out", "rep.json",
+        ],
         0,
     );
     let report: serde_json::Value =
@@ -133,7 +148,14 @@ fn every_subcommand_runs_from_an_empty_directory() {
     std::fs::write(conf.join("node.yaml"), &node).unwrap();
     let (_, _) = expect_code(
         &dir,
-        &["replay", bag, "--params-file", "conf/node.yaml", "--report", "r2.json"],
+        &[
+            "replay",
+            bag,
+            "--params-file",
+            "conf/node.yaml",
+            "--report",
+            "r2.json",
+        ],
         0,
     );
     let r2: serde_json::Value =
@@ -148,7 +170,13 @@ fn every_subcommand_runs_from_an_empty_directory() {
     expect_code(
         &dir,
         &[
-            "bench", "ioc", "--no-bilevel", "--max-wall-time-s", "20", "--max-doc-solves", "400",
+            "bench",
+            "ioc",
+            "--no-bilevel",
+            "--max-wall-time-s",
+            "20",
+            "--max-doc-solves",
+            "400",
         ],
         0,
     );
@@ -168,7 +196,14 @@ fn exit_codes_and_up_front_checks() {
     synth_csv(&dir);
     let doc = |extra: &[&str]| {
         let mut a = vec![
-            "doc", "--q-init", "-1.4,0.2", "--bar-x", "0.55", "--duration", "1", "--weights",
+            "doc",
+            "--q-init",
+            "-1.4,0.2",
+            "--bar-x",
+            "0.55",
+            "--duration",
+            "1",
+            "--weights",
             WEIGHTS,
         ];
         a.extend_from_slice(extra);
@@ -209,11 +244,18 @@ fn exit_codes_and_up_front_checks() {
     let (_, err) = run(id(&["--nodes", "500"]), 2);
     assert!(err.contains("4 x the 101 samples"), "{err}");
     let (_, err) = run(id(&["--plot", "missing/fig.svg"]), 2);
-    assert!(err.contains("--plot") && err.contains("does not exist"), "{err}");
+    assert!(
+        err.contains("--plot") && err.contains("does not exist"),
+        "{err}"
+    );
     // A budget too small to converge: exit 1, the report written all the same.
     let cfg = dir.join("tight.yaml");
     let arm = std::fs::read_to_string(repo().join("config/arm.yaml")).unwrap();
-    std::fs::write(&cfg, arm.replace("max_iterations: 50 ", "max_iterations: 1  ")).unwrap();
+    std::fs::write(
+        &cfg,
+        arm.replace("max_iterations: 50 ", "max_iterations: 1  "),
+    )
+    .unwrap();
     let cfg = cfg.to_str().unwrap().to_string();
     let (_, err) = run(id(&["--config", &cfg, "--out", "budget.json"]), 1);
     assert!(err.contains("rioc: identification"), "{err}");
@@ -226,12 +268,20 @@ fn exit_codes_and_up_front_checks() {
     // Replay: a params file for another node, an unreachable bar, joints of other names.
     let bag = repo().join("bags/pointing.mcap");
     let bag = bag.to_str().unwrap();
-    std::fs::write(dir.join("other.yaml"), "other:\n  ros__parameters:\n    bar_x: 0.5\n").unwrap();
+    std::fs::write(
+        dir.join("other.yaml"),
+        "other:\n  ros__parameters:\n    bar_x: 0.5\n",
+    )
+    .unwrap();
     let (_, err) = expect_code(&dir, &["replay", bag, "--params-file", "other.yaml"], 2);
     assert!(err.contains("sections found: other"), "{err}");
     let (_, err) = expect_code(&dir, &["replay", bag, "-p", "bar_x:=2"], 2);
     assert!(err.contains("out of reach"), "{err}");
-    let (_, err) = expect_code(&dir, &["replay", bag, "-p", "segmenter.joint_names:=[a,b]"], 1);
+    let (_, err) = expect_code(
+        &dir,
+        &["replay", bag, "-p", "segmenter.joint_names:=[a,b]"],
+        1,
+    );
     assert!(
         err.contains("-p segmenter.joint_names:=[") && err.contains("shoulder"),
         "{err}"
@@ -251,8 +301,17 @@ fn broken_pipes_end_quietly() {
     // A JSON far larger than a pipe's buffer, so that writing it must hit the closed pipe.
     let mut child = Command::new(env!("CARGO_BIN_EXE_rioc"))
         .args([
-            "doc", "--q-init", "-1.4,0.2", "--bar-x", "0.55", "--duration", "1", "--weights",
-            WEIGHTS, "--nodes", "1500",
+            "doc",
+            "--q-init",
+            "-1.4,0.2",
+            "--bar-x",
+            "0.55",
+            "--duration",
+            "1",
+            "--weights",
+            WEIGHTS,
+            "--nodes",
+            "1500",
         ])
         .current_dir(&dir)
         .stdout(Stdio::piped())
@@ -261,7 +320,9 @@ fn broken_pipes_end_quietly() {
         .expect("spawn");
     let stdout = child.stdout.take().expect("stdout");
     let mut first = String::new();
-    BufReader::new(stdout).read_line(&mut first).expect("one line");
+    BufReader::new(stdout)
+        .read_line(&mut first)
+        .expect("one line");
     assert_eq!(first.trim(), "{");
     // The reader is dropped here: the pipe is closed.
     let out = child.wait_with_output().expect("wait");
@@ -309,7 +370,10 @@ fn the_identification_budget_bounds_large_grids() {
     let took = start.elapsed();
     let err = text(&out.stderr);
     assert!(matches!(out.status.code(), Some(0 | 1)), "{err}");
-    assert!(took < Duration::from_secs(5), "took {took:?} with a 0.3 s budget: {err}");
+    assert!(
+        took < Duration::from_secs(5),
+        "took {took:?} with a 0.3 s budget: {err}"
+    );
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("big.json")).unwrap()).unwrap();
     let t = report["segments"][0]["solve_time_s"].as_f64().unwrap();
@@ -334,7 +398,10 @@ fn each_doc_solve_is_bounded_by_the_remaining_budget() {
     };
     let centre = [1.0 / 7.0; NUM_GAMMA];
     let mut ev = DocEvaluator::from_observation(&cfg, &generous, &obs, 0.55).expect("set-up");
-    assert!(ev.solve(&centre).is_ok(), "the DOC solves with the default budget");
+    assert!(
+        ev.solve(&centre).is_ok(),
+        "the DOC solves with the default budget"
+    );
     let tight = IocSettings {
         max_wall_time_s: 1e-3,
         ..generous

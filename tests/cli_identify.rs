@@ -185,8 +185,14 @@ fn identify_bilevel_writes_the_same_schema() {
         "--out",
         report.to_str().expect("utf-8"),
     ]);
-    assert!(o.status.success(), "identify failed: {}", stderr(&o));
+    // Exit 0 when converged, 1 when it stopped on a budget (the report is written either way).
     let r = check_report(&report, "bilevel");
+    let code = if r.segments[0].status == rioc::report::SegmentStatus::Converged {
+        0
+    } else {
+        1
+    };
+    assert_eq!(o.status.code(), Some(code), "identify: {}", stderr(&o));
     assert!(
         r.segments[0].doc_solves > 20,
         "derivative-free: many DOC solves"

@@ -257,7 +257,8 @@ fn a_truncated_bag_keeps_the_results_before_the_damage() {
     assert!(out.results.len() >= 2, "{} results", out.results.len());
     assert_ne!(out.results[0].report.status, SegmentStatus::Rejected);
     assert_eq!(out.results[1].report.status, SegmentStatus::Rejected);
-    // The command says so too, and still exits 0 with the table.
+    // The command says so (once), prints the table, and exits 1: a damaged bag is replayed
+    // up to the damage but is not a clean run.
     let run = Command::new(env!("CARGO_BIN_EXE_rioc"))
         .current_dir(repo())
         .arg("replay")
@@ -265,8 +266,9 @@ fn a_truncated_bag_keeps_the_results_before_the_damage() {
         .output()
         .expect("run rioc");
     let stderr = String::from_utf8_lossy(&run.stderr);
-    assert!(run.status.success(), "{stderr}");
-    assert!(stderr.contains("the bag is damaged"), "{stderr}");
+    assert_eq!(run.status.code(), Some(1), "{stderr}");
+    assert_eq!(stderr.matches("the bag is damaged").count(), 1, "{stderr}");
+    assert!(String::from_utf8_lossy(&run.stdout).contains("1 identified"));
     // A file with nothing readable is an error naming it.
     let empty = dir.join("stub.mcap");
     std::fs::write(&empty, &bytes[..40]).expect("write");

@@ -25,7 +25,12 @@ pub struct DocBenchArgs {
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Grid sizes N (number of intervals), comma separated.
-    #[arg(long, value_delimiter = ',', default_value = "25,50,100,200,400", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "25,50,100,200,400",
+        allow_hyphen_values = true
+    )]
     pub nodes: Vec<usize>,
     /// Solves per N and side; the median is reported.
     #[arg(long, default_value_t = 20, allow_hyphen_values = true)]

@@ -4,8 +4,8 @@ use super::args::{checked_weights, count};
 use super::{
     check_bar_reachable, check_output_file, load_setup, parse_finite, parse_positive, Finish,
 };
-use crate::ipm::SolveStatus;
 use crate::arm::{ArmDoc, CostTerm, DocSpec, NUM_COSTS};
+use crate::ipm::SolveStatus;
 use crate::ipm::Workspace;
 use anyhow::Context;
 use serde::Serialize;

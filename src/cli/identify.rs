@@ -115,7 +115,7 @@ pub fn run(args: &IdentifyArgs) -> anyhow::Result<Finish> {
 }
 
 fn status_text(id: &Identification) -> String {
-    let status = format!("{:?}", id.report.status).to_lowercase();
+    let status = id.report.status.name();
     match id.report.rmse_deg {
         Some(rmse) => format!("{status}, RMSE {rmse:.3} deg"),
         None => status,

@@ -1,10 +1,10 @@
 //! Command-line front ends: `rioc node`, `rioc replay`, `rioc play`.
 
+use super::{check_bar_reachable, check_output_dir, check_output_file, Finish};
 use crate::config::{load_arm_setup, ArmSetup};
 use crate::pipeline::{IocIdentifier, Pipeline};
 use crate::replay::{replay, summary_table, ReplayOptions, ReplayOutcome};
 use crate::report::SegmentStatus;
-use super::{check_bar_reachable, check_output_dir, check_output_file, Finish};
 use crate::report::{Report, RunInfo};
 use crate::ros::{parse_ros_args, RosArgs};
 use anyhow::Context as _;
@@ -140,9 +140,6 @@ pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<Finish> {
         progress: std::io::stderr().is_terminal(),
     };
     let outcome = replay(&args.bag, pipeline, &id, &opts)?;
-    if let Some(d) = &outcome.damage {
-        eprintln!("warning: the bag is damaged, replayed the messages before it: {d}");
-    }
     for e in &outcome.drop_examples {
         eprintln!("dropped {e}");
     }
@@ -214,10 +211,12 @@ fn replay_finish(outcome: &ReplayOutcome, topic: &str, names_hint: &str) -> Fini
     let not_converged: Vec<String> = pointing
         .iter()
         .filter(|r| r.report.status != SegmentStatus::Converged)
-        .map(|r| format!("segment {} {:?}", r.report.id, r.report.status).to_lowercase())
+        .map(|r| format!("segment {} {}", r.report.id, r.report.status.name()))
         .collect();
     if let Some(d) = &outcome.damage {
-        return Finish::Unsuccessful(format!("the bag is damaged: {d}"));
+        return Finish::Unsuccessful(format!(
+            "the bag is damaged, replayed the messages before it: {d}"
+        ));
     }
     if outcome.segmenter.accepted == 0 {
         let why = if names_hint.is_empty() {

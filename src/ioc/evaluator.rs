@@ -151,7 +151,10 @@ impl DocEvaluator {
             self.doc_solves += 1;
             // The identification's remaining wall time bounds each DOC solve too.
             let mut ipm = self.workspace.settings().clone();
-            ipm.max_wall_time_s = self.solve_wall_s.min(self.budget_s - self.elapsed_s()).max(1e-3);
+            ipm.max_wall_time_s = self
+                .solve_wall_s
+                .min(self.budget_s - self.elapsed_s())
+                .max(1e-3);
             self.workspace.set_settings(&ipm)?;
             let sol = self.workspace.solve(&self.doc, warm);
             status = sol.status;
