@@ -287,6 +287,16 @@ fn exit_codes_and_up_front_checks() {
         "{err}"
     );
     assert_eq!(err.matches("lack the joints").count(), 1, "{err}");
+    // A bad parameter value names the parameter, not a line of a file the user has not got.
+    let (_, err) = expect_code(
+        &dir,
+        &["replay", bag, "-p", "segmenter.onset_speed:=abc"],
+        2,
+    );
+    assert!(
+        err.contains("segmenter.onset_speed") && !err.contains(" line "),
+        "{err}"
+    );
     let (_, err) = expect_code(&dir, &["replay", "missing.mcap"], 2);
     assert!(err.contains("missing.mcap"), "{err}");
     let (_, err) = expect_code(&dir, &["replay", bag, "--report", "nodir/r.json"], 2);

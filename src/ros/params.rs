@@ -306,6 +306,21 @@ fn params_from_text(
     Ok(out)
 }
 
+/// A YAML error message without its "at line L column C": the location points into the
+/// merged parameters, a text no user has (the message names the parameter instead).
+fn without_location(message: &str) -> String {
+    match message.find(" at line ") {
+        Some(i) => {
+            let rest = &message[i + " at line ".len()..];
+            let tail = rest
+                .find(|c: char| !(c.is_ascii_digit() || c == ' ' || c.is_ascii_lowercase()))
+                .map_or("", |j| &rest[j..]);
+            format!("{}{}", &message[..i], tail)
+        }
+        None => message.to_string(),
+    }
+}
+
 /// Parses `rioc node` arguments (`args` excludes the program and subcommand) with
 /// `ROS_DOMAIN_ID` from `domain_env`. Without `--params-file`, `default_params_file` is
 /// read, or without it the built-in config/node.yaml. A parameter file without a section
@@ -437,8 +452,8 @@ pub fn parse_ros_args(
     }
     // Through text, so that the error carries the parameter's path (e.g. `segmenter.x`).
     let text = serde_yaml::to_string(&tree).map_err(|e| ParamError::Invalid(e.to_string()))?;
-    let params: NodeParams =
-        serde_yaml::from_str(&text).map_err(|e| ParamError::Invalid(e.to_string()))?;
+    let params: NodeParams = serde_yaml::from_str(&text)
+        .map_err(|e| ParamError::Invalid(without_location(&e.to_string())))?;
     params.validate()?;
     let domain_id = match domain_env.map(str::trim).filter(|s| !s.is_empty()) {
         None => 0,
