@@ -29,3 +29,8 @@ rioc:
       max_iterations: 50          # outer-loop iterations per segment
       max_wall_time_s: 30.0       # wall-time budget per segment [s]
       multistart: true            # also start from the inverse-KKT estimate, keep the best
+    fit:                          # fit verdict (crate::ioc::FitSettings)
+      model_tolerance_deg: 5.0    # RMSE above this (and the noise bound) is poor_fit [deg]; the
+                                  # seed paper's model fits real pointing to 4.2 +- 2.2 deg
+      noise_level: 0.999          # level of the within-noise chi-square test
+      noise_floor_deg: 0.01       # floor of the per-joint noise in that test [deg]

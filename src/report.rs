@@ -6,18 +6,28 @@
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-/// Outcome of one segment.
+/// Outcome of one segment. When several apply, the report carries the one of highest
+/// [`SegmentStatus::precedence`]: `rejected` > `failed` > `poor_fit` > `stalled` =
+/// `max_iterations` > `converged`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SegmentStatus {
-    /// The identification converged.
+    /// The outer loop met its convergence test and the model explains the movement (the
+    /// RMSE is within the fit tolerance, [`crate::ioc::verdict`]).
     Converged,
-    /// The outer loop stopped on its iteration or time budget.
+    /// The outer loop stopped on its iteration, DOC-solve or time budget.
     MaxIterations,
     /// A numerical failure (DOC not solved, singular system) prevented identification.
     Failed,
-    /// The segment is not a pointing movement (or is unusable) and was not identified.
+    /// The segment is not a pointing movement (or is unusable: queue full, shutdown) and
+    /// was not identified; the reason says which.
     Rejected,
+    /// Identified, but the model does not explain the movement: the RMSE is above both the
+    /// noise bound and the model-error allowance `fit.model_tolerance_deg`.
+    PoorFit,
+    /// The outer loop stopped without meeting its convergence test (e.g. a run of
+    /// rejected Levenberg-Marquardt steps, or the optimiser's round-off limit).
+    Stalled,
 }
 
 impl SegmentStatus {
@@ -28,8 +38,95 @@ impl SegmentStatus {
             SegmentStatus::MaxIterations => 1,
             SegmentStatus::Failed => 2,
             SegmentStatus::Rejected => 3,
+            SegmentStatus::PoorFit => 4,
+            SegmentStatus::Stalled => 5,
         }
     }
+
+    /// Every status, in code order.
+    pub const ALL: [SegmentStatus; 6] = [
+        SegmentStatus::Converged,
+        SegmentStatus::MaxIterations,
+        SegmentStatus::Failed,
+        SegmentStatus::Rejected,
+        SegmentStatus::PoorFit,
+        SegmentStatus::Stalled,
+    ];
+
+    /// The status of a `CostWeights` code; `None` for a code this version does not know.
+    pub fn from_code(code: u8) -> Option<Self> {
+        Self::ALL.into_iter().find(|s| s.code() == code)
+    }
+
+    /// The snake_case name used in reports.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SegmentStatus::Converged => "converged",
+            SegmentStatus::MaxIterations => "max_iterations",
+            SegmentStatus::Failed => "failed",
+            SegmentStatus::Rejected => "rejected",
+            SegmentStatus::PoorFit => "poor_fit",
+            SegmentStatus::Stalled => "stalled",
+        }
+    }
+
+    /// Rank in the precedence `rejected` (4) > `failed` (3) > `poor_fit` (2) > `stalled` =
+    /// `max_iterations` (1) > `converged` (0): a segment to which several apply reports
+    /// the highest.
+    pub fn precedence(self) -> u8 {
+        match self {
+            SegmentStatus::Converged => 0,
+            SegmentStatus::MaxIterations | SegmentStatus::Stalled => 1,
+            SegmentStatus::PoorFit => 2,
+            SegmentStatus::Failed => 3,
+            SegmentStatus::Rejected => 4,
+        }
+    }
+
+    /// The status of higher precedence (`self` on a tie).
+    pub fn worst(self, other: SegmentStatus) -> SegmentStatus {
+        if other.precedence() > self.precedence() {
+            other
+        } else {
+            self
+        }
+    }
+}
+
+/// Where a segment's noise figures come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NoiseSource {
+    /// Measured independently of the fit (rest periods, `--noise-deg`).
+    Measured,
+    /// Estimated from the fit residual (no measurement): the within-noise test is then
+    /// not applicable.
+    FitResidual,
+}
+
+/// The fit verdict's numbers of one segment (see [`crate::ioc::verdict`]); flattened into
+/// [`SegmentReport`], every field absent/empty when not available.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct FitReport {
+    /// Joint-angle noise standard deviation per joint (degrees, joint order), as used by
+    /// the verdict (floored at `fit.noise_floor_deg`).
+    pub noise_deg: Vec<f64>,
+    pub noise_source: Option<NoiseSource>,
+    /// `chi2 <= chi2_bound`: the residual is explained by the noise alone.
+    pub within_noise: Option<bool>,
+    /// RMSE / noise (root-mean-square of the per-joint noise).
+    pub fit_ratio: Option<f64>,
+    /// `sum r^2 / sigma_joint^2` over the residuals that carry information.
+    pub chi2: Option<f64>,
+    /// The chi-square quantile at `fit.noise_level` for `dof` degrees of freedom.
+    pub chi2_bound: Option<f64>,
+    /// Degrees of freedom: residuals minus free parameters.
+    pub dof: Option<usize>,
+    /// The RMSE at which `chi2` reaches `chi2_bound`, degrees.
+    pub noise_bound_deg: Option<f64>,
+    /// The model-error allowance used (`fit.model_tolerance_deg`), degrees.
+    pub model_tolerance_deg: Option<f64>,
 }
 
 /// Identification method.
@@ -75,6 +172,9 @@ pub struct SegmentReport {
     pub method: Method,
     /// Singular values of the Riemannian Jacobian dq/dgamma at the solution (largest first).
     pub singular_values: Vec<f64>,
+    /// Noise and fit verdict (`noise_deg`, `within_noise`, `fit_ratio`, ...), flattened.
+    #[serde(flatten, default)]
+    pub fit: FitReport,
 }
 
 /// A whole report file.

@@ -162,12 +162,15 @@ fn cost_weights(rng: &mut StdRng) -> CostWeights {
         weights: floats(rng, n),
         weight_std: floats(rng, n),
         rmse_deg: float(rng),
-        status: rng.random_range(0..4),
+        status: rng.random_range(0..6),
         reason: string(rng),
         doc_solves: rng.random(),
         solve_time_s: float(rng),
         method: ["rioc", "bilevel"][rng.random_range(0..2)].to_string(),
         singular_values: some_floats(rng, 4),
+        noise_deg: some_floats(rng, 4),
+        within_noise: rng.random(),
+        fit_ratio: float(rng),
     }
 }
 

@@ -17,7 +17,7 @@
 //! printed for comparison (seed 1: 0.13 to 0.29 deg; seeds 1 to 3: 0.04 to 0.55 deg).
 
 use rioc::arm::{ArmConfig, CostTerm, DocSpec, NUM_COSTS};
-use rioc::ioc::{identify, synth, IocSettings, Method, Observation};
+use rioc::ioc::{identify, synth, FitSettings, IocSettings, Method, Observation};
 use rioc::recording::{build, MovementKind, Truth, TruthMovement};
 use rioc::report::{Report, SegmentStatus};
 use std::path::PathBuf;
@@ -159,9 +159,11 @@ fn replaying_the_bundled_bag_identifies_each_pointing_movement() {
         let exact = identify(
             &cfg,
             &IocSettings::default(),
+            &FitSettings::default(),
             &obs,
             truth.bar_x,
             Method::Rioc,
+            None,
         );
         let r = &exact.report;
         let w_exact: [f64; NUM_COSTS] = std::array::from_fn(|i| r.weights[CostTerm::ALL[i].name()]);

@@ -248,8 +248,15 @@ fn run_case(
     let mut out = Vec::new();
     for method in methods {
         let id = match method {
-            Method::Rioc => ioc::identify(cfg, settings, &obs, BAR_X, method),
-            Method::Bilevel => bilevel_identify(cfg, settings, &obs, args.optimizer.into())?,
+            Method::Rioc => {
+                let fit = ioc::FitSettings::default();
+                let noise = Some([args.noise_deg; 2]);
+                ioc::identify(cfg, settings, &fit, &obs, BAR_X, method, noise)
+            }
+            Method::Bilevel => {
+                let noise = [args.noise_deg; 2];
+                bilevel_identify(cfg, settings, &obs, args.optimizer.into(), noise)?
+            }
         };
         if let Some(dir) = &args.out_dir {
             let stem = format!("{}_{}", case.name, method.as_str());
@@ -285,10 +292,12 @@ fn bilevel_identify(
     settings: &IocSettings,
     obs: &ioc::Observation,
     optimizer: Optimizer,
+    noise_deg: [f64; 2],
 ) -> anyhow::Result<Identification> {
     let mut evaluator = DocEvaluator::from_observation(cfg, settings, obs, BAR_X)?;
     let outer = bilevel::run_with(&mut evaluator, settings, optimizer);
-    let mut id = ioc::summarize(&mut evaluator, &outer, Method::Bilevel);
+    let fit = ioc::FitSettings::default();
+    let mut id = ioc::summarize(&mut evaluator, &outer, Method::Bilevel, &fit, Some(noise_deg));
     id.report.start = obs.t.first().copied().unwrap_or(0.0);
     id.report.end = obs.t.last().copied().unwrap_or(0.0);
     Ok(id)

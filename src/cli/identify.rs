@@ -62,7 +62,9 @@ pub fn run(args: &IdentifyArgs) -> anyhow::Result<()> {
         settings.validate().context("--nodes")?;
     }
     let obs = csv::read_observation(&args.input)?;
-    let id = ioc::identify(&cfg, &settings, &obs, args.bar_x, args.method.into());
+    // TODO(wave 2): `fit:` settings and the measured noise (rests, --noise-deg).
+    let fit = ioc::FitSettings::default();
+    let id = ioc::identify(&cfg, &settings, &fit, &obs, args.bar_x, args.method.into(), None);
 
     let report = Report {
         segments: vec![id.report.clone()],

@@ -15,7 +15,13 @@
 //! is the derivative-free baseline ([`bilevel`]). Both run on the
 //! same [`DocEvaluator`] (same DOC, warm starts, objective and budgets) and are summarised
 //! by the same code ([`summarize`]): weights, Gauss-Newton standard deviations
-//! ([`uncertainty`]), RMSE and the singular values of the Jacobian at the final point.
+//! ([`uncertainty`]), RMSE, the singular values of the Jacobian at the final point and the
+//! fit verdict ([`verdict`]: within noise, poor fit).
+//!
+//! Statuses, in precedence: `failed` > `poor_fit` (the RMSE exceeds both the noise bound
+//! and `fit.model_tolerance_deg`) > `stalled` (the outer loop stopped without meeting its
+//! convergence test) = `max_iterations` (a budget ran out) > `converged` (the convergence
+//! test held and the fit is not poor). `rejected` is the callers' (not a pointing movement).
 //!
 //! Contract for an outer loop `run(evaluator: &mut DocEvaluator, settings: &IocSettings)
 //! -> OuterResult`: it only calls [`DocEvaluator::solve`] (which counts DOC solves), keeps
@@ -23,6 +29,7 @@
 //! [`DocEvaluator::elapsed_s`]) and its iteration budget, and returns its best gamma.
 
 pub mod bilevel;
+pub mod chi_square;
 pub mod csv;
 pub mod evaluator;
 pub mod inverse_kkt;
@@ -33,17 +40,19 @@ pub mod sensitivity;
 pub mod simplex;
 pub mod synth;
 pub mod uncertainty;
+pub mod verdict;
 
 pub use evaluator::DocEvaluator;
 pub use null_space::{null_space_jacobian, NullSpaceJacobian};
 pub use resample::resample;
 pub use sensitivity::{RiemannianJacobian, Sensitivity};
+pub use verdict::{FitSettings, Verdict};
 
 use crate::arm::{ArmConfig, CostTerm, DocError, NUM_COSTS};
 use crate::ipm::{IpmError, IpmSettings, SolveStatus};
 use crate::kkt::KktError;
 pub use crate::report::Method;
-use crate::report::{SegmentReport, SegmentStatus};
+use crate::report::{FitReport, SegmentReport, SegmentStatus};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -191,6 +200,9 @@ pub struct Identification {
     /// `sum_i |q_obs_i - q_i|^2` on the grid (rad^2); infinite when failed.
     pub objective: f64,
     pub gamma: [f64; NUM_GAMMA],
+    /// The fit verdict (its numbers are also in `report.fit`); `None` without a DOC
+    /// solution.
+    pub verdict: Option<Verdict>,
 }
 
 impl Identification {
@@ -210,10 +222,12 @@ impl Identification {
                 doc_solves: 0,
                 method,
                 singular_values: Vec::new(),
+                fit: FitReport::default(),
             },
             reconstruction: None,
             objective: f64::INFINITY,
             gamma: [0.0; NUM_GAMMA],
+            verdict: None,
         }
     }
 }
@@ -224,7 +238,8 @@ pub struct OuterResult {
     pub gamma: [f64; NUM_GAMMA],
     /// `F(gamma)`; infinite when no DOC solve succeeded.
     pub objective: f64,
-    /// `Converged`, `MaxIterations` (iteration, DOC-solve or time budget) or `Failed`.
+    /// `Converged` (the convergence test held), `Stalled` (stopped without it),
+    /// `MaxIterations` (iteration, DOC-solve or time budget) or `Failed`.
     pub status: SegmentStatus,
     pub reason: String,
     pub iterations: usize,
@@ -245,27 +260,47 @@ pub fn gamma_from_weights(w: &[f64; NUM_COSTS]) -> [f64; NUM_GAMMA] {
     g
 }
 
-/// Identifies the cost weights of one observed movement ending on the bar `x = bar_x`.
+/// Identifies the cost weights of one observed movement ending on the bar `x = bar_x` and
+/// judges the fit ([`verdict`]). `noise_deg`: the joint-angle noise standard deviation per
+/// joint (shoulder, elbow; degrees) measured independently of the fit, e.g. from rests;
+/// `None` estimates it from the fit residual (the reason then carries a warning and
+/// `within_noise`/`fit_ratio` are not available).
 ///
 /// Never panics on bad input: errors give a `Failed` report whose reason says what is wrong.
 pub fn identify(
     cfg: &ArmConfig,
     settings: &IocSettings,
+    fit: &FitSettings,
     obs: &Observation,
     bar_x: f64,
     method: Method,
+    noise_deg: Option<[f64; 2]>,
 ) -> Identification {
     let start = obs.t.first().copied().unwrap_or(0.0);
     let end = obs.t.last().copied().unwrap_or(0.0);
+    if let Err(e) = fit.validate() {
+        return Identification::failed(method, start, end, e.to_string());
+    }
+    if let Some(noise) = noise_deg {
+        if let Some(j) = noise.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+            let joint = ["shoulder", "elbow"][j];
+            let why = format!("measured noise of the {joint}: {} deg is not >= 0", noise[j]);
+            return Identification::failed(method, start, end, why);
+        }
+    }
     let mut evaluator = match DocEvaluator::from_observation(cfg, settings, obs, bar_x) {
         Ok(ev) => ev,
-        Err(e) => return Identification::failed(method, start, end, e.to_string()),
+        Err(e) => {
+            let mut id = Identification::failed(method, start, end, e.to_string());
+            id.report.fit.noise_deg = noise_deg.map(|n| n.to_vec()).unwrap_or_default();
+            return id;
+        }
     };
     let outer = match method {
         Method::Rioc => rioc::run(&mut evaluator, settings),
         Method::Bilevel => bilevel::run(&mut evaluator, settings),
     };
-    let mut id = summarize(&mut evaluator, &outer, method);
+    let mut id = summarize(&mut evaluator, &outer, method, fit, noise_deg);
     id.report.start = start;
     id.report.end = end;
     id
@@ -273,11 +308,15 @@ pub fn identify(
 
 /// Builds the [`Identification`] of an outer loop's result: re-uses (or re-solves) the DOC
 /// at `outer.gamma`, computes the Riemannian Jacobian there for the singular values and the
-/// weight standard deviations, the RMSE over all nodes and joints, and the reconstruction.
+/// weight standard deviations, the RMSE over all nodes and joints, the reconstruction and
+/// the fit verdict (residuals of nodes 1..N: node 0 is fixed to the first sample; `p` =
+/// [`NUM_GAMMA`] free weights), which may demote the status to `poor_fit`.
 pub fn summarize(
     evaluator: &mut DocEvaluator,
     outer: &OuterResult,
     method: Method,
+    fit: &FitSettings,
+    noise_deg: Option<[f64; 2]>,
 ) -> Identification {
     let mut id =
         Identification::failed(method, evaluator.t0(), evaluator.t0(), outer.reason.clone());
@@ -293,6 +332,34 @@ pub fn summarize(
         let nodes = evaluator.q_obs().len();
         id.report.rmse_deg = Some((id.objective / (2 * nodes) as f64).sqrt().to_degrees());
         id.reconstruction = evaluator.reconstruction();
+        let residuals: Vec<[f64; 2]> = evaluator
+            .last()
+            .map(|(_, sol, _)| evaluator.residuals_of(&sol.x))
+            .unwrap_or_default()
+            .chunks_exact(2)
+            .skip(1)
+            .map(|r| [r[0], r[1]])
+            .collect();
+        match verdict::judge(&residuals, NUM_GAMMA, noise_deg, fit) {
+            Ok(v) => {
+                let status = v.status(id.report.status);
+                let mut reason = if status == SegmentStatus::PoorFit {
+                    format!("{}; {}", v.poor_fit_reason(), id.report.reason)
+                } else {
+                    id.report.reason.clone()
+                };
+                reason.push_str("; ");
+                reason.push_str(&v.noise_summary());
+                id.report.status = status;
+                id.report.reason = reason;
+                id.report.fit = v.report();
+                id.verdict = Some(v);
+            }
+            Err(e) => {
+                id.report.status = id.report.status.worst(SegmentStatus::Failed);
+                id.report.reason = format!("{}; no fit verdict: {e}", id.report.reason);
+            }
+        }
         match evaluator.jacobian() {
             Ok(jac) => {
                 let unc = uncertainty::weight_covariance(&jac.dq, id.objective);
@@ -309,6 +376,9 @@ pub fn summarize(
     } else if id.report.status != SegmentStatus::Failed {
         id.report.status = SegmentStatus::Failed;
         id.report.reason = format!("{}; no DOC solution at the final weights", outer.reason);
+    }
+    if id.report.fit.noise_deg.is_empty() {
+        id.report.fit.noise_deg = noise_deg.map(|n| n.to_vec()).unwrap_or_default();
     }
     id.report.doc_solves = evaluator.doc_solves();
     id.report.solve_time_s = evaluator.elapsed_s();

@@ -10,9 +10,11 @@
 //! trial point costs one warm-started DOC solve; it is accepted when the actual decrease
 //! is a positive fraction of the predicted one, and the damping follows Nielsen's rule.
 //! Converged when the undamped Gauss-Newton step on the feasible set is shorter than
-//! `step_tol` or predicts a decrease below `reduction_tol * F`; a run of rejected steps
-//! means no further decrease is possible at the DOC's accuracy (also reported converged,
-//! with that reason). Budgets: iterations per start, DOC solves and wall time overall.
+//! `step_tol` or predicts a decrease below `reduction_tol * F` (status `converged`). A run of
+//! [`MAX_REJECTIONS`] rejected steps stops the loop without that test met: no further
+//! decrease was found at the DOC's accuracy, but the point is not shown to be stationary
+//! (status `stalled`). Budgets (status `max_iterations`): iterations per start, DOC solves
+//! and wall time overall.
 //!
 //! Starts (all with `multistart`, keeping the best): the inverse-KKT estimate, the simplex
 //! centre, then `extra_starts` seeded random points of the simplex.
@@ -26,8 +28,8 @@ use crate::ipm::Solution;
 use crate::report::SegmentStatus;
 use rand::{RngExt, SeedableRng};
 
-/// Consecutive rejected trial steps after which the loop stops.
-const MAX_REJECTIONS: usize = 12;
+/// Consecutive rejected trial steps after which the loop stops (status `stalled`).
+pub const MAX_REJECTIONS: usize = 12;
 /// A step is accepted when actual/predicted decrease exceeds this.
 const ACCEPT_RATIO: f64 = 1e-4;
 
@@ -202,10 +204,13 @@ fn from_start(
         }
         if rejections >= MAX_REJECTIONS {
             break (
-                SegmentStatus::Converged,
+                SegmentStatus::Stalled,
                 format!(
-                    "{rejections} rejected steps in a row: no further decrease at the DOC \
-                     accuracy (predicted {gn_pred:.1e}, F {f:.3e})"
+                    "stalled: {rejections} rejected steps in a row, no further decrease at \
+                     the DOC accuracy but the convergence test not met (Gauss-Newton step \
+                     {step_len:.1e} > step_tol, predicted decrease {gn_pred:.1e} > \
+                     reduction_tol * F = {:.1e})",
+                    settings.reduction_tol * f
                 ),
             );
         }

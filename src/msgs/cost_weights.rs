@@ -26,6 +26,12 @@ pub struct CostWeights {
     pub solve_time_s: f64,
     pub method: String,
     pub singular_values: Vec<f64>,
+    /// Joint-angle noise standard deviation per joint, degrees (`joint_names` order).
+    pub noise_deg: Vec<f64>,
+    /// The residual is explained by the noise (chi-square test); false when not available.
+    pub within_noise: bool,
+    /// RMSE / noise; NaN when not available.
+    pub fit_ratio: f64,
 }
 
 impl CostWeights {
@@ -33,6 +39,8 @@ impl CostWeights {
     pub const STATUS_MAX_ITERATIONS: u8 = 1;
     pub const STATUS_FAILED: u8 = 2;
     pub const STATUS_REJECTED: u8 = 3;
+    pub const STATUS_POOR_FIT: u8 = 4;
+    pub const STATUS_STALLED: u8 = 5;
 
     /// Builds the message of a segment report. `segment_start`/`segment_end` are absolute
     /// stamps (the report holds seconds from the first message). Cost names are the union of
@@ -73,19 +81,15 @@ impl CostWeights {
             solve_time_s: report.solve_time_s,
             method: report.method.as_str().to_string(),
             singular_values: report.singular_values.clone(),
+            noise_deg: report.fit.noise_deg.clone(),
+            within_noise: report.fit.within_noise.unwrap_or(false),
+            fit_ratio: report.fit.fit_ratio.unwrap_or(f64::NAN),
         }
     }
 
     /// The status as the report enum; `None` for a code this version does not know.
     pub fn segment_status(&self) -> Option<SegmentStatus> {
-        [
-            SegmentStatus::Converged,
-            SegmentStatus::MaxIterations,
-            SegmentStatus::Failed,
-            SegmentStatus::Rejected,
-        ]
-        .into_iter()
-        .find(|s| s.code() == self.status)
+        SegmentStatus::from_code(self.status)
     }
 }
 
@@ -121,6 +125,12 @@ mod tests {
             doc_solves: 12,
             method: Method::Bilevel,
             singular_values: vec![3.0, 1.0],
+            fit: crate::report::FitReport {
+                noise_deg: vec![0.3, 0.5],
+                within_noise: Some(true),
+                fit_ratio: Some(1.1),
+                ..Default::default()
+            },
         }
     }
 
@@ -151,6 +161,14 @@ mod tests {
         assert_eq!((msg.segment_id, msg.doc_solves), (7, 12));
         assert_eq!((msg.segment_start, msg.segment_end), (start, end));
         assert_eq!(msg.segment_status(), Some(SegmentStatus::Failed));
+        assert_eq!(msg.noise_deg, [0.3, 0.5]);
+        assert!(msg.within_noise);
+        assert_eq!(msg.fit_ratio, 1.1);
+        // Not available: false and NaN.
+        let mut bare = report(SegmentStatus::Rejected);
+        bare.fit = Default::default();
+        let msg = CostWeights::from_report(&bare, Header::default(), start, end);
+        assert!(msg.noise_deg.is_empty() && !msg.within_noise && msg.fit_ratio.is_nan());
     }
 
     #[test]
@@ -176,14 +194,35 @@ mod tests {
                 CostWeights::STATUS_REJECTED,
                 "STATUS_REJECTED",
             ),
+            (
+                SegmentStatus::PoorFit,
+                CostWeights::STATUS_POOR_FIT,
+                "STATUS_POOR_FIT",
+            ),
+            (
+                SegmentStatus::Stalled,
+                CostWeights::STATUS_STALLED,
+                "STATUS_STALLED",
+            ),
         ] {
             assert_eq!(status.code(), code);
             assert!(CostWeights::MSG_TEXT.contains(&format!("uint8 {name}={code}\n")));
+            assert_eq!(msg_status(status.code()), Some(status));
         }
+        // Every status has a constant: the message text defines exactly these six.
+        assert_eq!(CostWeights::MSG_TEXT.matches("uint8 STATUS_").count(), 6);
         let msg = CostWeights {
             status: 9,
             ..Default::default()
         };
         assert_eq!(msg.segment_status(), None);
+    }
+
+    fn msg_status(code: u8) -> Option<SegmentStatus> {
+        CostWeights {
+            status: code,
+            ..Default::default()
+        }
+        .segment_status()
     }
 }

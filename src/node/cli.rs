@@ -72,7 +72,7 @@ fn identifier(args: &RosArgs) -> anyhow::Result<IocIdentifier> {
     let p = &args.params;
     let config = ArmConfig::load(&p.arm_config)
         .with_context(|| format!("parameter arm_config = {}", p.arm_config.display()))?;
-    Ok(IocIdentifier::new(config, p.ioc.clone(), p.bar_x, p.method))
+    Ok(IocIdentifier::new(config, p.ioc.clone(), p.bar_x, p.method).with_fit(p.fit.clone()))
 }
 
 pub fn run_node(args: &NodeArgs) -> anyhow::Result<()> {

@@ -62,6 +62,7 @@ fn rejected(
         doc_solves: 0,
         method,
         singular_values: Vec::new(),
+        fit: Default::default(),
     };
     complete(
         origin,

@@ -2,7 +2,7 @@
 
 use super::pipeline::{Identified, Reconstructed, SegmentIdentifier};
 use crate::arm::ArmConfig;
-use crate::ioc::{self, IocSettings, Observation};
+use crate::ioc::{self, FitSettings, IocSettings, Observation};
 use crate::report::{Method, SegmentReport, SegmentStatus};
 use crate::segment::{PointingTarget, Segment};
 use std::collections::BTreeMap;
@@ -13,6 +13,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 pub struct IocIdentifier {
     config: ArmConfig,
     settings: IocSettings,
+    fit: FitSettings,
     bar_x: f64,
     method: Method,
 }
@@ -22,9 +23,16 @@ impl IocIdentifier {
         Self {
             config,
             settings,
+            fit: FitSettings::default(),
             bar_x,
             method,
         }
+    }
+
+    /// The same with these fit-verdict settings (default: `FitSettings::default()`).
+    pub fn with_fit(mut self, fit: FitSettings) -> Self {
+        self.fit = fit;
+        self
     }
 
     /// Where pointing movements end, for the segmenter: this arm's links and the bar.
@@ -50,7 +58,16 @@ impl SegmentIdentifier for IocIdentifier {
         // `identify` reports failures as statuses; a panic would be a bug, and must not
         // take the node or the replay down with it.
         let run = catch_unwind(AssertUnwindSafe(|| {
-            ioc::identify(&self.config, &self.settings, &obs, self.bar_x, self.method)
+            // TODO(wave 2): the segment's measured noise, once the segmenter reports it.
+            ioc::identify(
+                &self.config,
+                &self.settings,
+                &self.fit,
+                &obs,
+                self.bar_x,
+                self.method,
+                None,
+            )
         }));
         match run {
             Ok(id) => Identified {
@@ -81,6 +98,7 @@ impl SegmentIdentifier for IocIdentifier {
                         doc_solves: 0,
                         method: self.method,
                         singular_values: Vec::new(),
+                        fit: Default::default(),
                     },
                     reconstruction: None,
                 }

@@ -96,6 +96,8 @@ pub fn diagnostics(health: &Health, node_name: &str, now: f64) -> DiagnosticArra
         KeyValue::new("max_iterations", t.max_iterations),
         KeyValue::new("rejected", t.rejected),
         KeyValue::new("failed", t.failed),
+        KeyValue::new("poor_fit", t.poor_fit),
+        KeyValue::new("stalled", t.stalled),
         KeyValue::new("queue_overflows", health.queue_overflows),
         KeyValue::new(
             "last_solve_time_s",

@@ -7,7 +7,7 @@
 //! in order, then `-p` overrides in order. Nested YAML maps are ROS's dotted names:
 //! `segmenter.onset_speed` is `segmenter: {onset_speed: ..}`.
 
-use crate::ioc::IocSettings;
+use crate::ioc::{FitSettings, IocSettings};
 use crate::report::Method;
 use crate::segment::SegmenterSettings;
 use serde::{Deserialize, Serialize};
@@ -63,6 +63,8 @@ pub struct NodeParams {
     pub segmenter: SegmenterSettings,
     /// The identification (`crate::ioc`): grid nodes, budgets, solver settings.
     pub ioc: IocSettings,
+    /// The fit verdict (`crate::ioc::verdict`): model tolerance, noise test level.
+    pub fit: FitSettings,
 }
 
 impl Default for NodeParams {
@@ -77,6 +79,7 @@ impl Default for NodeParams {
             shutdown_grace_s: 10.0,
             segmenter: SegmenterSettings::default(),
             ioc: IocSettings::default(),
+            fit: FitSettings::default(),
         }
     }
 }
@@ -105,6 +108,9 @@ impl NodeParams {
             .validate()
             .map_err(|e| ParamError::Invalid(e.to_string()))?;
         self.ioc
+            .validate()
+            .map_err(|e| ParamError::Invalid(e.to_string()))?;
+        self.fit
             .validate()
             .map_err(|e| ParamError::Invalid(e.to_string()))
     }

@@ -69,6 +69,8 @@ pub struct Tally {
     pub max_iterations: u64,
     pub failed: u64,
     pub rejected: u64,
+    pub poor_fit: u64,
+    pub stalled: u64,
     /// Solve time of the latest identified segment (s).
     pub last_solve_time_s: Option<f64>,
 }
@@ -81,15 +83,17 @@ impl Tally {
             SegmentStatus::MaxIterations => self.max_iterations += 1,
             SegmentStatus::Failed => self.failed += 1,
             SegmentStatus::Rejected => self.rejected += 1,
+            SegmentStatus::PoorFit => self.poor_fit += 1,
+            SegmentStatus::Stalled => self.stalled += 1,
         }
         if result.report.status != SegmentStatus::Rejected {
             self.last_solve_time_s = Some(result.report.solve_time_s);
         }
     }
 
-    /// Segments that got weights (converged or stopped on a budget).
+    /// Segments that got weights (converged, stopped on a budget, stalled or a poor fit).
     pub fn identified(&self) -> u64 {
-        self.converged + self.max_iterations
+        self.converged + self.max_iterations + self.stalled + self.poor_fit
     }
 }
 
@@ -208,6 +212,7 @@ impl Pipeline {
             doc_solves: 0,
             method: self.method,
             singular_values: Vec::new(),
+            fit: Default::default(),
         };
         self.complete(
             segment,

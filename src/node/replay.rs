@@ -258,6 +258,8 @@ pub fn summary_table(outcome: &ReplayOutcome) -> String {
             SegmentStatus::MaxIterations => "max_iter",
             SegmentStatus::Failed => "failed",
             SegmentStatus::Rejected => "rejected",
+            SegmentStatus::PoorFit => "poor_fit",
+            SegmentStatus::Stalled => "stalled",
         };
         out.push_str(&format!(
             "{:>3} {:>8.3} {:>8.3} {:<10} {:>7} {:>7}",

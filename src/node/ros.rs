@@ -144,10 +144,11 @@ fn describe(r: &SegmentResult) -> String {
             format!(
                 "segment {} {span}: {} in {:.3} s, rmse {:.3} deg: {}",
                 rep.id,
-                if s == SegmentStatus::Converged {
-                    "converged"
-                } else {
-                    "stopped on its budget"
+                match s {
+                    SegmentStatus::Converged => "converged",
+                    SegmentStatus::MaxIterations => "stopped on its budget",
+                    SegmentStatus::PoorFit => "poor fit",
+                    _ => "stalled",
                 },
                 rep.solve_time_s,
                 rep.rmse_deg.unwrap_or(f64::NAN),

@@ -63,6 +63,8 @@ def _plain(store, desc, value):
         return None if math.isnan(value) else float(value)
     if isinstance(value, (bytes, bytearray)) and len(value) == 1:
         return value[0]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
     if isinstance(value, (int, np.integer)):
         return int(value)
     return value
@@ -211,9 +213,11 @@ def make_value(rng, typename):
                 "segment_start": rnd_time(rng), "segment_end": rnd_time(rng),
                 "cost_names": [rnd_str(rng) for _ in range(n)], "weights": rnd_floats(rng, n),
                 "weight_std": rnd_floats(rng, n), "rmse_deg": rnd_float(rng),
-                "status": rng.randint(0, 3), "reason": rnd_str(rng),
+                "status": rng.randint(0, 5), "reason": rnd_str(rng),
                 "doc_solves": rng.randint(0, 2**32 - 1), "solve_time_s": rnd_float(rng),
-                "method": rng.choice(["rioc", "bilevel"]), "singular_values": rnd_floats(rng)}
+                "method": rng.choice(["rioc", "bilevel"]), "singular_values": rnd_floats(rng),
+                "noise_deg": rnd_floats(rng), "within_noise": rng.random() < 0.5,
+                "fit_ratio": rnd_float(rng)}
     if typename == "std_msgs/msg/Header":
         return rnd_header(rng)
     raise ValueError(typename)

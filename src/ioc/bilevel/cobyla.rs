@@ -57,7 +57,7 @@ where
         Ok((cobyla::SuccessStatus::MaxTimeReached, _, _)) => SearchStop::TimeLimit,
         Ok((status, _, _)) => SearchStop::Converged(format!("COBYLA: {status:?}")),
         Err((cobyla::FailStatus::RoundoffLimited, _, _)) => {
-            SearchStop::Converged("COBYLA: round-off limited".to_string())
+            SearchStop::Stalled("COBYLA: round-off limited before its tolerances".to_string())
         }
         Err((status, _, _)) => SearchStop::Failed(format!("COBYLA failed: {status:?}")),
     }

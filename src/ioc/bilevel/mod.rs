@@ -87,6 +87,9 @@ pub enum Evaluation {
 pub enum SearchStop {
     /// A convergence test held (which one is said).
     Converged(String),
+    /// The optimiser stopped without its convergence test met (e.g. COBYLA limited by
+    /// round-off): status `stalled`.
+    Stalled(String),
     /// The evaluation budget (or the caller's budget) ran out.
     EvaluationLimit,
     /// The wall-time budget ran out.
@@ -283,6 +286,7 @@ pub fn run_with(
     };
     let (status, reason) = match &r.stop {
         SearchStop::Converged(why) => (SegmentStatus::Converged, why.clone()),
+        SearchStop::Stalled(why) => (SegmentStatus::Stalled, why.clone()),
         SearchStop::EvaluationLimit => (
             SegmentStatus::MaxIterations,
             format!("DOC-solve budget ({}) exhausted", settings.max_doc_solves),
