@@ -3,7 +3,9 @@
 //! and RIOC's final objective is never worse than its own on the same input.
 
 use rioc::arm::{ArmConfig, CostTerm, DocSpec, NUM_COSTS};
-use rioc::ioc::{identify, synth, DocEvaluator, FitSettings, Identification, IocSettings, Method, Observation};
+use rioc::ioc::{
+    identify, synth, DocEvaluator, FitSettings, Identification, IocSettings, Method, Observation,
+};
 use rioc::report::SegmentStatus;
 use std::path::Path;
 
@@ -90,7 +92,15 @@ fn bilevel_reduces_the_objective_and_recovers_weights_roughly() {
     let c = &CASES[0];
     let obs = observation(&cfg, &s, c);
     let start = centre_objective(&cfg, &s, &obs);
-    let id = identify(&cfg, &s, &FitSettings::default(), &obs, 0.55, Method::Bilevel, None);
+    let id = identify(
+        &cfg,
+        &s,
+        &FitSettings::default(),
+        &obs,
+        0.55,
+        Method::Bilevel,
+        None,
+    );
     let err = weight_error(&id, &c.weights);
     println!(
         "bilevel: {:?} ({}), objective {:.3e} from {start:.3e}, {} DOC solves, {:.3} s, |dw|_1 = {err:.4}, rmse {:?} deg",
@@ -122,7 +132,15 @@ fn bilevel_respects_the_doc_solve_budget() {
         ..settings()
     };
     let obs = observation(&cfg, &s, &CASES[1]);
-    let id = identify(&cfg, &s, &FitSettings::default(), &obs, 0.55, Method::Bilevel, None);
+    let id = identify(
+        &cfg,
+        &s,
+        &FitSettings::default(),
+        &obs,
+        0.55,
+        Method::Bilevel,
+        None,
+    );
     assert_eq!(
         id.report.status,
         SegmentStatus::MaxIterations,
@@ -140,8 +158,24 @@ fn rioc_is_never_worse_than_bilevel() {
     let s = settings();
     for (k, c) in CASES.iter().enumerate() {
         let obs = observation(&cfg, &s, c);
-        let rioc = identify(&cfg, &s, &FitSettings::default(), &obs, 0.55, Method::Rioc, None);
-        let bilevel = identify(&cfg, &s, &FitSettings::default(), &obs, 0.55, Method::Bilevel, None);
+        let rioc = identify(
+            &cfg,
+            &s,
+            &FitSettings::default(),
+            &obs,
+            0.55,
+            Method::Rioc,
+            None,
+        );
+        let bilevel = identify(
+            &cfg,
+            &s,
+            &FitSettings::default(),
+            &obs,
+            0.55,
+            Method::Bilevel,
+            None,
+        );
         println!(
             "case {k}: RIOC {:.6e} ({} solves, {:.3} s) vs bilevel {:.6e} ({} solves, {:.3} s)",
             rioc.objective,

@@ -87,7 +87,15 @@ fn noise_free_movements_are_identified_back() {
     let mut well_conditioned = 0;
     for (i, mv) in random_movements(7, 6).iter().enumerate() {
         let obs = observe(&cfg, mv);
-        let id = identify(&cfg, &settings(), &FitSettings::default(), &obs, mv.bar_x, Method::Rioc, None);
+        let id = identify(
+            &cfg,
+            &settings(),
+            &FitSettings::default(),
+            &obs,
+            mv.bar_x,
+            Method::Rioc,
+            None,
+        );
         let r = &id.report;
         assert_eq!(r.status, SegmentStatus::Converged, "case {i}: {}", r.reason);
         let w: Vec<f64> = rioc::arm::CostTerm::ALL
@@ -138,7 +146,15 @@ fn noisy_movements_fit_to_the_noise_level() {
             q[0] += normal.sample(&mut rng);
             q[1] += normal.sample(&mut rng);
         }
-        let id = identify(&cfg, &settings(), &FitSettings::default(), &obs, mv.bar_x, Method::Rioc, None);
+        let id = identify(
+            &cfg,
+            &settings(),
+            &FitSettings::default(),
+            &obs,
+            mv.bar_x,
+            Method::Rioc,
+            None,
+        );
         let r = &id.report;
         let rmse = r.rmse_deg.expect("rmse");
         println!(
@@ -172,7 +188,15 @@ fn bad_input_gives_a_failed_report_not_a_panic() {
         t: vec![0.0, 0.5, 0.4],
         q: vec![[0.0, 0.5]; 3],
     };
-    let id = identify(&cfg, &settings(), &FitSettings::default(), &obs, 0.55, Method::Rioc, None);
+    let id = identify(
+        &cfg,
+        &settings(),
+        &FitSettings::default(),
+        &obs,
+        0.55,
+        Method::Rioc,
+        None,
+    );
     assert_eq!(id.report.status, SegmentStatus::Failed);
     assert!(
         id.report.reason.contains("does not increase"),
@@ -187,10 +211,26 @@ fn bad_input_gives_a_failed_report_not_a_panic() {
         t: vec![0.0, 1.0],
         q: vec![[-1.0, 0.5], [-0.5, 1.0]],
     };
-    let id = identify(&cfg, &bad, &FitSettings::default(), &good, 0.55, Method::Rioc, None);
+    let id = identify(
+        &cfg,
+        &bad,
+        &FitSettings::default(),
+        &good,
+        0.55,
+        Method::Rioc,
+        None,
+    );
     assert_eq!(id.report.status, SegmentStatus::Failed);
     assert!(id.report.reason.contains("nodes"), "{}", id.report.reason);
-    let id = identify(&cfg, &settings(), &FitSettings::default(), &good, 5.0, Method::Rioc, None);
+    let id = identify(
+        &cfg,
+        &settings(),
+        &FitSettings::default(),
+        &good,
+        5.0,
+        Method::Rioc,
+        None,
+    );
     assert_eq!(id.report.status, SegmentStatus::Failed);
     assert!(id.report.reason.contains("bar_x"), "{}", id.report.reason);
     assert_eq!((id.report.start, id.report.end), (0.0, 1.0));

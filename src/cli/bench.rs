@@ -297,7 +297,13 @@ fn bilevel_identify(
     let mut evaluator = DocEvaluator::from_observation(cfg, settings, obs, BAR_X)?;
     let outer = bilevel::run_with(&mut evaluator, settings, optimizer);
     let fit = ioc::FitSettings::default();
-    let mut id = ioc::summarize(&mut evaluator, &outer, Method::Bilevel, &fit, Some(noise_deg));
+    let mut id = ioc::summarize(
+        &mut evaluator,
+        &outer,
+        Method::Bilevel,
+        &fit,
+        Some(noise_deg),
+    );
     id.report.start = obs.t.first().copied().unwrap_or(0.0);
     id.report.end = obs.t.last().copied().unwrap_or(0.0);
     Ok(id)

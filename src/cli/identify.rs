@@ -64,7 +64,15 @@ pub fn run(args: &IdentifyArgs) -> anyhow::Result<()> {
     let obs = csv::read_observation(&args.input)?;
     // TODO(wave 2): `fit:` settings and the measured noise (rests, --noise-deg).
     let fit = ioc::FitSettings::default();
-    let id = ioc::identify(&cfg, &settings, &fit, &obs, args.bar_x, args.method.into(), None);
+    let id = ioc::identify(
+        &cfg,
+        &settings,
+        &fit,
+        &obs,
+        args.bar_x,
+        args.method.into(),
+        None,
+    );
 
     let report = Report {
         segments: vec![id.report.clone()],

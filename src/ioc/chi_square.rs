@@ -149,7 +149,15 @@ mod tests {
     fn cdf_matches_closed_forms() {
         // Even dof: P(X <= x) = 1 - e^{-x/2} sum_{j < k/2} (x/2)^j / j! (Poisson tail).
         for k in [2usize, 4, 10, 40, 94, 200] {
-            for x in [0.01, 0.7, 3.0, k as f64 * 0.8, k as f64, k as f64 * 1.5, 3.0 * k as f64] {
+            for x in [
+                0.01,
+                0.7,
+                3.0,
+                k as f64 * 0.8,
+                k as f64,
+                k as f64 * 1.5,
+                3.0 * k as f64,
+            ] {
                 let y: f64 = 0.5 * x;
                 let (mut term, mut sum) = (1.0f64, 0.0f64);
                 for j in 0..k / 2 {
@@ -170,7 +178,10 @@ mod tests {
         for p in [1e-6, 0.05, 0.5, 0.999, 1.0 - 1e-9] {
             let exact = -2.0 * (1.0 - p).ln();
             let q = quantile(p, 2);
-            assert!((q - exact).abs() <= 1e-12 * exact.max(1.0), "p {p}: {q} vs {exact}");
+            assert!(
+                (q - exact).abs() <= 1e-12 * exact.max(1.0),
+                "p {p}: {q} vs {exact}"
+            );
         }
         // dof 1: P(X <= 1) = erf(1/sqrt 2) = 0.682689492137086 (the one-sigma mass).
         assert!((cdf(1.0, 1) - 0.682_689_492_137_086).abs() < 1e-14);
@@ -188,7 +199,10 @@ mod tests {
         assert_eq!(cdf(f64::INFINITY, 3), 1.0);
         // Large dof: the quantile stays near dof + z sqrt(2 dof).
         let q = quantile(0.999, 10_000);
-        assert!((q - (10_000.0 + 3.090 * 200.0f64.sqrt() * 10.0)).abs() < 30.0, "{q}");
+        assert!(
+            (q - (10_000.0 + 3.090 * 200.0f64.sqrt() * 10.0)).abs() < 30.0,
+            "{q}"
+        );
         assert!((cdf(q, 10_000) - 0.999).abs() < 1e-12);
     }
 }

@@ -38,6 +38,7 @@ pub mod resample;
 pub mod rioc;
 pub mod sensitivity;
 pub mod simplex;
+pub mod start_posture;
 pub mod synth;
 pub mod uncertainty;
 pub mod verdict;
@@ -284,7 +285,10 @@ pub fn identify(
     if let Some(noise) = noise_deg {
         if let Some(j) = noise.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
             let joint = ["shoulder", "elbow"][j];
-            let why = format!("measured noise of the {joint}: {} deg is not >= 0", noise[j]);
+            let why = format!(
+                "measured noise of the {joint}: {} deg is not >= 0",
+                noise[j]
+            );
             return Identification::failed(method, start, end, why);
         }
     }
@@ -332,39 +336,13 @@ pub fn summarize(
         let nodes = evaluator.q_obs().len();
         id.report.rmse_deg = Some((id.objective / (2 * nodes) as f64).sqrt().to_degrees());
         id.reconstruction = evaluator.reconstruction();
-        let residuals: Vec<[f64; 2]> = evaluator
-            .last()
-            .map(|(_, sol, _)| evaluator.residuals_of(&sol.x))
-            .unwrap_or_default()
-            .chunks_exact(2)
-            .skip(1)
-            .map(|r| [r[0], r[1]])
-            .collect();
-        match verdict::judge(&residuals, NUM_GAMMA, noise_deg, fit) {
-            Ok(v) => {
-                let status = v.status(id.report.status);
-                let mut reason = if status == SegmentStatus::PoorFit {
-                    format!("{}; {}", v.poor_fit_reason(), id.report.reason)
-                } else {
-                    id.report.reason.clone()
-                };
-                reason.push_str("; ");
-                reason.push_str(&v.noise_summary());
-                id.report.status = status;
-                id.report.reason = reason;
-                id.report.fit = v.report();
-                id.verdict = Some(v);
-            }
-            Err(e) => {
-                id.report.status = id.report.status.worst(SegmentStatus::Failed);
-                id.report.reason = format!("{}; no fit verdict: {e}", id.report.reason);
-            }
-        }
+        let mut gamma_jacobian = None;
         match evaluator.jacobian() {
             Ok(jac) => {
                 let unc = uncertainty::weight_covariance(&jac.dq, id.objective);
                 id.report.singular_values = unc.singular_values.clone();
                 id.report.weight_std = named(&unc.weight_std);
+                gamma_jacobian = Some(jac.dq);
             }
             Err(e) => {
                 if !id.report.reason.is_empty() {
@@ -373,6 +351,13 @@ pub fn summarize(
                 id.report.reason.push_str(&format!("no uncertainty: {e}"));
             }
         }
+        judge_fit(
+            &mut id,
+            evaluator,
+            gamma_jacobian.as_deref(),
+            fit,
+            noise_deg,
+        );
     } else if id.report.status != SegmentStatus::Failed {
         id.report.status = SegmentStatus::Failed;
         id.report.reason = format!("{}; no DOC solution at the final weights", outer.reason);
@@ -383,6 +368,87 @@ pub fn summarize(
     id.report.doc_solves = evaluator.doc_solves();
     id.report.solve_time_s = evaluator.elapsed_s();
     id
+}
+
+/// The fit verdict of the last solution ([`verdict`]) into `id`: its numbers, the status
+/// (`poor_fit` when the model does not explain the movement) and the reason.
+fn judge_fit(
+    id: &mut Identification,
+    evaluator: &DocEvaluator,
+    gamma_jacobian: Option<&[[f64; NUM_GAMMA]]>,
+    fit: &FitSettings,
+    noise_deg: Option<[f64; 2]>,
+) {
+    let residuals: Vec<[f64; 2]> = evaluator
+        .last()
+        .map(|(_, sol, _)| evaluator.residuals_of(&sol.x))
+        .unwrap_or_default()
+        .chunks_exact(2)
+        .skip(1)
+        .map(|r| [r[0], r[1]])
+        .collect();
+    let (absorbed, note) = absorbed_directions(evaluator, gamma_jacobian.as_deref());
+    if let Some(note) = note {
+        id.report.reason.push_str("; ");
+        id.report.reason.push_str(&note);
+    }
+    match verdict::judge(&residuals, &absorbed, noise_deg, fit) {
+        Ok(v) => {
+            let status = v.status(id.report.status);
+            let mut reason = if status == SegmentStatus::PoorFit {
+                format!("{}; {}", v.poor_fit_reason(), id.report.reason)
+            } else {
+                id.report.reason.clone()
+            };
+            reason.push_str("; ");
+            reason.push_str(&v.noise_summary());
+            id.report.status = status;
+            id.report.reason = reason;
+            id.report.fit = v.report();
+            id.verdict = Some(v);
+        }
+        Err(e) => {
+            id.report.status = id.report.status.worst(SegmentStatus::Failed);
+            id.report.reason = format!("{}; no fit verdict: {e}", id.report.reason);
+        }
+    }
+}
+
+/// The directions the fit absorbs, rows of nodes 1..N: `dq/dgamma` and `dq/dq_init`
+/// ([`start_posture`]). Without them, `NUM_GAMMA` parameters and the raw residual (with a
+/// note saying why).
+fn absorbed_directions(
+    evaluator: &DocEvaluator,
+    gamma_jacobian: Option<&[[f64; NUM_GAMMA]]>,
+) -> (verdict::Absorbed, Option<String>) {
+    let plain = verdict::Absorbed::Parameters(NUM_GAMMA);
+    let Some(dq) = gamma_jacobian else {
+        return (plain, None);
+    };
+    let Some((_, sol, _)) = evaluator.last() else {
+        return (plain, None);
+    };
+    // The identification's own DOC accuracy (its default IPM settings, tol 1e-10).
+    let ipm = IocSettings::default().ipm;
+    let start = match start_posture::start_jacobian(evaluator.doc(), sol, &ipm) {
+        Ok(j0) => j0,
+        Err(e) => {
+            let note = format!("within-noise test without the start posture's effect: {e}");
+            return (plain, Some(note));
+        }
+    };
+    if start.len() != dq.len() {
+        return (plain, None);
+    }
+    let rows = dq.len().saturating_sub(2);
+    let d = nalgebra::DMatrix::from_fn(rows, NUM_GAMMA + 2, |i, k| {
+        if k < NUM_GAMMA {
+            dq[i + 2][k]
+        } else {
+            start[i + 2][k - NUM_GAMMA]
+        }
+    });
+    (verdict::Absorbed::Directions(d), None)
 }
 
 fn named(values: &[f64; NUM_COSTS]) -> BTreeMap<String, f64> {
