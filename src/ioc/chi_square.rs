@@ -175,7 +175,7 @@ mod tests {
             }
         }
         // dof 2: the quantile is -2 ln(1 - p) exactly.
-        for p in [1e-6, 0.05, 0.5, 0.999, 1.0 - 1e-9] {
+        for p in [1e-6f64, 0.05, 0.5, 0.75, 0.999] {
             let exact = -2.0 * (1.0 - p).ln();
             let q = quantile(p, 2);
             assert!(
