@@ -172,9 +172,10 @@ pub struct SegmentReport {
     pub method: Method,
     /// Singular values of the Riemannian Jacobian dq/dgamma at the solution (largest first).
     pub singular_values: Vec<f64>,
-    /// Noise and fit verdict (`noise_deg`, `within_noise`, `fit_ratio`, ...), flattened.
+    /// Noise and fit verdict (`noise_deg`, `within_noise`, `fit_ratio`, ...), flattened
+    /// (boxed: most of a report's size, and absent for rejected segments).
     #[serde(flatten, default)]
-    pub fit: FitReport,
+    pub fit: Box<FitReport>,
 }
 
 /// A whole report file.

@@ -433,6 +433,9 @@ fn written_bags_read_back_in_rust_and_python() {
         solve_time_s: 1.5,
         method: "rioc".into(),
         singular_values: vec![2.0, 0.5],
+        noise_deg: vec![0.3, 0.25],
+        within_noise: true,
+        fit_ratio: 1.05,
     };
     let trajectory = JointTrajectory {
         header: Header::new(

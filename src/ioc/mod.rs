@@ -53,7 +53,7 @@ use crate::arm::{ArmConfig, CostTerm, DocError, NUM_COSTS};
 use crate::ipm::{IpmError, IpmSettings, SolveStatus};
 use crate::kkt::KktError;
 pub use crate::report::Method;
-use crate::report::{FitReport, SegmentReport, SegmentStatus};
+use crate::report::{SegmentReport, SegmentStatus};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -223,7 +223,7 @@ impl Identification {
                 doc_solves: 0,
                 method,
                 singular_values: Vec::new(),
-                fit: FitReport::default(),
+                fit: Box::default(),
             },
             reconstruction: None,
             objective: f64::INFINITY,
@@ -387,7 +387,7 @@ fn judge_fit(
         .skip(1)
         .map(|r| [r[0], r[1]])
         .collect();
-    let (absorbed, note) = absorbed_directions(evaluator, gamma_jacobian.as_deref());
+    let (absorbed, note) = absorbed_directions(evaluator, gamma_jacobian);
     if let Some(note) = note {
         id.report.reason.push_str("; ");
         id.report.reason.push_str(&note);
@@ -404,7 +404,7 @@ fn judge_fit(
             reason.push_str(&v.noise_summary());
             id.report.status = status;
             id.report.reason = reason;
-            id.report.fit = v.report();
+            *id.report.fit = v.report();
             id.verdict = Some(v);
         }
         Err(e) => {

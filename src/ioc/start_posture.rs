@@ -28,7 +28,7 @@ pub fn start_jacobian(
 ) -> Result<Vec<[f64; 2]>, IocError> {
     let nodes = doc.spec().nodes;
     let mut rows = vec![[0.0; 2]; 2 * (nodes + 1)];
-    for c in 0..2 {
+    for c in [0usize, 1] {
         let mut spec = doc.spec().clone();
         spec.q_init[c] += STEP;
         spec.weights = doc.weights();
@@ -95,7 +95,7 @@ mod tests {
         // Independent check: central differences with half the step, cold solves.
         let h = 0.5 * STEP;
         let mut worst: f64 = 0.0;
-        for c in 0..2 {
+        for c in [0usize, 1] {
             let solve_at = |d: f64| {
                 let mut s = spec.clone();
                 s.q_init[c] += d;

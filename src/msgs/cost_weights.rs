@@ -125,12 +125,12 @@ mod tests {
             doc_solves: 12,
             method: Method::Bilevel,
             singular_values: vec![3.0, 1.0],
-            fit: crate::report::FitReport {
+            fit: Box::new(crate::report::FitReport {
                 noise_deg: vec![0.3, 0.5],
                 within_noise: Some(true),
                 fit_ratio: Some(1.1),
                 ..Default::default()
-            },
+            }),
         }
     }
 
@@ -166,7 +166,7 @@ mod tests {
         assert_eq!(msg.fit_ratio, 1.1);
         // Not available: false and NaN.
         let mut bare = report(SegmentStatus::Rejected);
-        bare.fit = Default::default();
+        *bare.fit = Default::default();
         let msg = CostWeights::from_report(&bare, Header::default(), start, end);
         assert!(msg.noise_deg.is_empty() && !msg.within_noise && msg.fit_ratio.is_nan());
     }
