@@ -183,3 +183,70 @@ pub struct SegmentReport {
 pub struct Report {
     pub segments: Vec<SegmentReport>,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fit_numbers_sit_at_the_top_level_and_old_reports_still_parse() {
+        let mut seg = SegmentReport {
+            id: 1,
+            start: 0.5,
+            end: 1.5,
+            status: SegmentStatus::PoorFit,
+            reason: "the model does not explain this movement".into(),
+            weights: BTreeMap::new(),
+            weight_std: BTreeMap::new(),
+            rmse_deg: Some(6.0),
+            solve_time_s: 0.1,
+            doc_solves: 20,
+            method: Method::Rioc,
+            singular_values: vec![],
+            fit: Box::default(),
+        };
+        seg.fit.noise_deg = vec![0.3, 0.2];
+        seg.fit.within_noise = Some(false);
+        seg.fit.noise_source = Some(NoiseSource::Measured);
+        let v = serde_json::to_value(&seg).expect("json");
+        assert_eq!(v["status"], "poor_fit");
+        assert_eq!(v["noise_deg"], serde_json::json!([0.3, 0.2]));
+        assert_eq!(v["within_noise"], false);
+        assert_eq!(v["noise_source"], "measured");
+        assert!(v["fit_ratio"].is_null());
+        let back: SegmentReport = serde_json::from_value(v.clone()).expect("round trip");
+        assert_eq!(back, seg);
+        // A report written before the verdict fields existed.
+        let mut old = v;
+        for k in [
+            "noise_deg",
+            "within_noise",
+            "fit_ratio",
+            "noise_source",
+            "chi2",
+            "dof",
+        ] {
+            old.as_object_mut().map(|o| o.remove(k));
+        }
+        let back: SegmentReport = serde_json::from_value(old).expect("old report");
+        assert!(back.fit.noise_deg.is_empty() && back.fit.within_noise.is_none());
+    }
+
+    #[test]
+    fn precedence_orders_the_statuses() {
+        use SegmentStatus::*;
+        assert_eq!(Converged.worst(Stalled), Stalled);
+        assert_eq!(Stalled.worst(MaxIterations), Stalled);
+        assert_eq!(MaxIterations.worst(Stalled), MaxIterations);
+        assert_eq!(Stalled.worst(PoorFit), PoorFit);
+        assert_eq!(PoorFit.worst(Failed), Failed);
+        assert_eq!(Failed.worst(Rejected), Rejected);
+        assert_eq!(Rejected.worst(Converged), Rejected);
+        for s in SegmentStatus::ALL {
+            assert_eq!(SegmentStatus::from_code(s.code()), Some(s));
+            let name = serde_json::to_value(s).expect("json");
+            assert_eq!(name, s.as_str());
+        }
+        assert_eq!(SegmentStatus::from_code(6), None);
+    }
+}
