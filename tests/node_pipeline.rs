@@ -42,6 +42,7 @@ impl SegmentIdentifier for Double {
                 doc_solves: 12,
                 method: Method::Rioc,
                 singular_values: vec![2.0, 1.0],
+                fit: Default::default(),
             },
             reconstruction: Some(Reconstructed {
                 t: segment.t.iter().map(|t| t - segment.t[0]).collect(),

@@ -236,8 +236,14 @@ fn run_case(
     let mut out = Vec::new();
     for method in methods {
         let id = match method {
-            Method::Rioc => ioc::identify(cfg, settings, &obs, BAR_X, method),
-            Method::Bilevel => bilevel_identify(cfg, settings, &obs, args.optimizer)?,
+            Method::Rioc => {
+                let fit = ioc::FitSettings::default();
+                let noise = Some([args.noise_deg; 2]);
+                ioc::identify(cfg, settings, &fit, &obs, BAR_X, method, noise)
+            }
+            Method::Bilevel => {
+                bilevel_identify(cfg, settings, &obs, args.optimizer, [args.noise_deg; 2])?
+            }
         };
         if let Some(dir) = &args.out_dir {
             let stem = format!("{}_{}", case.name, method.as_str());
@@ -280,6 +286,7 @@ fn bilevel_identify(
     settings: &IocSettings,
     obs: &ioc::Observation,
     optimizer: Optimizer,
+    noise_deg: [f64; 2],
 ) -> anyhow::Result<Identification> {
     let mut evaluator = DocEvaluator::from_observation(cfg, settings, obs, BAR_X)?;
     let outer = bilevel::run_with(&mut evaluator, settings, optimizer);
@@ -288,6 +295,8 @@ fn bilevel_identify(
         &mut evaluator,
         &outer,
         Method::Bilevel,
+        &ioc::FitSettings::default(),
+        Some(noise_deg),
         span,
     ))
 }

@@ -67,7 +67,8 @@ pub fn run(args: &IdentifyArgs) -> anyhow::Result<Finish> {
             args.input.display()
         );
     }
-    let id = ioc::identify(&cfg, &settings, &obs, args.bar_x, args.method);
+    let fit = ioc::FitSettings::default();
+    let id = ioc::identify(&cfg, &settings, &fit, &obs, args.bar_x, args.method, None);
 
     let report = Report {
         run: RunInfo::new(

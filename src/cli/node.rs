@@ -84,7 +84,7 @@ fn identifier(args: &RosArgs, setup: &ArmSetup) -> IocIdentifier {
     let p = &args.params;
     let mut ioc = p.ioc.clone();
     ioc.ipm = setup.solver.clone();
-    IocIdentifier::new(setup.arm, ioc, p.bar_x, p.method)
+    IocIdentifier::new(setup.arm, ioc, p.bar_x, p.method).with_fit(p.fit.clone())
 }
 
 pub fn run_node(args: &NodeArgs) -> anyhow::Result<()> {

@@ -15,7 +15,13 @@
 //! is the derivative-free baseline ([`bilevel`]). Both run on the
 //! same [`DocEvaluator`] (same DOC, warm starts, objective and budgets) and are summarised
 //! by the same code ([`summarize`]): weights, Gauss-Newton standard deviations
-//! ([`uncertainty`]), RMSE and the singular values of the Jacobian at the final point.
+//! ([`uncertainty`]), RMSE, the singular values of the Jacobian at the final point and the
+//! fit verdict ([`verdict`]: within noise, poor fit).
+//!
+//! Statuses, in precedence: `failed` > `poor_fit` (the RMSE exceeds both the noise bound
+//! and `fit.model_tolerance_deg`) > `stalled` (the outer loop stopped without meeting its
+//! convergence test) = `max_iterations` (a budget ran out) > `converged` (the convergence
+//! test held and the fit is not poor). `rejected` is the callers' (not a pointing movement).
 //!
 //! Contract for an outer loop `run(evaluator: &mut DocEvaluator, settings: &IocSettings)
 //! -> OuterResult`: it only calls [`DocEvaluator::solve`] (which counts DOC solves), keeps
@@ -23,6 +29,7 @@
 //! [`DocEvaluator::elapsed_s`]) and its iteration budget, and returns its best gamma.
 
 pub mod bilevel;
+pub mod chi_square;
 pub mod csv;
 pub mod evaluator;
 pub mod inverse_kkt;
@@ -31,13 +38,16 @@ pub mod resample;
 pub mod rioc;
 pub mod sensitivity;
 pub mod simplex;
+pub mod start_posture;
 pub mod synth;
 pub mod uncertainty;
+pub mod verdict;
 
 pub use evaluator::DocEvaluator;
 pub use null_space::{null_space_jacobian, NullSpaceJacobian};
 pub use resample::resample;
 pub use sensitivity::{RiemannianJacobian, Sensitivity};
+pub use verdict::{FitSettings, Verdict};
 
 use crate::arm::{ArmConfig, CostTerm, DocError, NUM_COSTS};
 use crate::ipm::{IpmError, IpmSettings, SolveStatus};
@@ -197,6 +207,9 @@ pub struct Identification {
     /// `sum_i |q_obs_i - q_i|^2` on the grid (rad^2); infinite when failed.
     pub objective: f64,
     pub gamma: [f64; NUM_GAMMA],
+    /// The fit verdict (its numbers are also in `report.fit`); `None` without a DOC
+    /// solution.
+    pub verdict: Option<Verdict>,
 }
 
 impl Identification {
@@ -207,6 +220,7 @@ impl Identification {
             reconstruction: None,
             objective: f64::INFINITY,
             gamma: [0.0; NUM_GAMMA],
+            verdict: None,
         }
     }
 }
@@ -227,7 +241,8 @@ pub struct OuterResult {
     pub gamma: [f64; NUM_GAMMA],
     /// `F(gamma)`; infinite when no DOC solve succeeded.
     pub objective: f64,
-    /// `Converged`, `MaxIterations` (iteration, DOC-solve or time budget) or `Failed`.
+    /// `Converged` (the convergence test held), `Stalled` (stopped without it),
+    /// `MaxIterations` (iteration, DOC-solve or time budget) or `Failed`.
     pub status: SegmentStatus,
     pub reason: String,
     pub iterations: usize,
@@ -248,110 +263,212 @@ pub fn gamma_from_weights(w: &[f64; NUM_COSTS]) -> [f64; NUM_GAMMA] {
     g
 }
 
-/// Identifies the cost weights of one observed movement ending on the bar `x = bar_x`; the
-/// report's span is the observation's ([`observation_span`]).
+/// Identifies the cost weights of one observed movement ending on the bar `x = bar_x` and
+/// judges the fit ([`verdict`]); the report's span is the observation's
+/// ([`observation_span`]). `noise_deg`: the joint-angle noise standard deviation per joint
+/// (shoulder, elbow; degrees) measured independently of the fit, e.g. from rests; `None`
+/// estimates it from the fit residual (the reason then carries a warning and
+/// `within_noise`/`fit_ratio` are not available).
 ///
 /// Never panics on bad input: errors give a `Failed` report whose reason says what is wrong.
 pub fn identify(
     cfg: &ArmConfig,
     settings: &IocSettings,
+    fit: &FitSettings,
     obs: &Observation,
     bar_x: f64,
     method: Method,
+    noise_deg: Option<[f64; 2]>,
 ) -> Identification {
-    identify_span(cfg, settings, obs, bar_x, method, observation_span(obs))
+    let span = observation_span(obs);
+    identify_span(cfg, settings, fit, obs, bar_x, method, noise_deg, span)
 }
 
 /// [`identify`] for a movement the caller has already placed: the report carries `span`
 /// (segment id and times on the caller's clock).
+#[allow(clippy::too_many_arguments)]
 pub fn identify_span(
     cfg: &ArmConfig,
     settings: &IocSettings,
+    fit: &FitSettings,
     obs: &Observation,
     bar_x: f64,
     method: Method,
+    noise_deg: Option<[f64; 2]>,
     span: SegmentSpan,
 ) -> Identification {
+    let failed = |why: String| {
+        let mut id = Identification::failed(method, span, why);
+        id.report.fit.noise_deg = noise_deg.map(|n| n.to_vec()).unwrap_or_default();
+        id
+    };
+    if let Err(e) = fit.validate() {
+        return failed(e.to_string());
+    }
+    if let Some(noise) = noise_deg {
+        if let Some(j) = noise.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+            let joint = ["shoulder", "elbow"][j];
+            return failed(format!(
+                "measured noise of the {joint}: {} deg is not >= 0",
+                noise[j]
+            ));
+        }
+    }
     let mut evaluator = match DocEvaluator::from_observation(cfg, settings, obs, bar_x) {
         Ok(ev) => ev,
-        Err(e) => return Identification::failed(method, span, e.to_string()),
+        Err(e) => return failed(e.to_string()),
     };
     let outer = match method {
         Method::Rioc => rioc::run(&mut evaluator, settings),
         Method::Bilevel => bilevel::run(&mut evaluator, settings),
     };
-    summarize(&mut evaluator, &outer, method, span)
+    summarize(&mut evaluator, &outer, method, fit, noise_deg, span)
 }
 
 /// Builds the [`Identification`] of an outer loop's result: re-uses (or re-solves) the DOC
 /// at `outer.gamma`, computes the Riemannian Jacobian there for the singular values and the
-/// weight standard deviations, the RMSE over all nodes and joints, and the reconstruction.
-/// The report is assembled once, here, with `span`.
+/// weight standard deviations, the RMSE over all nodes and joints, the reconstruction (times
+/// from the onset) and the fit verdict (residuals of nodes 1..N: node 0 is fixed to the
+/// first sample), which may demote the status to `poor_fit`. The report is assembled once,
+/// here, with `span`.
 pub fn summarize(
     evaluator: &mut DocEvaluator,
     outer: &OuterResult,
     method: Method,
+    fit: &FitSettings,
+    noise_deg: Option<[f64; 2]>,
     span: SegmentSpan,
 ) -> Identification {
-    let mut status = outer.status;
-    let mut reason = outer.reason.clone();
-    let mut weights = BTreeMap::new();
-    let mut weight_std = BTreeMap::new();
-    let mut singular_values = Vec::new();
-    let mut rmse_deg = None;
-    let mut objective = f64::INFINITY;
-    let mut reconstruction = None;
+    let mut id = Identification::failed(method, span, outer.reason.clone());
+    id.gamma = outer.gamma;
+    id.report.status = outer.status;
     let at_gamma = evaluator.last_gamma() == Some(outer.gamma);
     let solved = at_gamma || (outer.objective.is_finite() && evaluator.solve(&outer.gamma).is_ok());
     if solved {
         // w_7 = 1 - sum gamma may round to -1e-17 on the simplex face.
         let w = weights_from_gamma(&outer.gamma).map(|v| v.max(0.0));
-        weights = named(&w);
-        objective = evaluator.last_objective();
+        id.report.weights = named(&w);
+        id.objective = evaluator.last_objective();
         let nodes = evaluator.q_obs().len();
-        rmse_deg = Some((objective / (2 * nodes) as f64).sqrt().to_degrees());
+        id.report.rmse_deg = Some((id.objective / (2 * nodes) as f64).sqrt().to_degrees());
         let t0 = evaluator.t0();
-        reconstruction = evaluator.reconstruction().map(|mut r| {
+        id.reconstruction = evaluator.reconstruction().map(|mut r| {
             r.t.iter_mut().for_each(|t| *t -= t0);
             r
         });
+        let mut gamma_jacobian = None;
         match evaluator.jacobian() {
             Ok(jac) => {
-                let unc = uncertainty::weight_covariance(&jac.dq, objective);
-                singular_values = unc.singular_values;
-                weight_std = named(&unc.weight_std);
+                let unc = uncertainty::weight_covariance(&jac.dq, id.objective);
+                id.report.singular_values = unc.singular_values.clone();
+                id.report.weight_std = named(&unc.weight_std);
+                gamma_jacobian = Some(jac.dq);
             }
             Err(e) => {
-                if !reason.is_empty() {
-                    reason.push_str("; ");
+                if !id.report.reason.is_empty() {
+                    id.report.reason.push_str("; ");
                 }
-                reason.push_str(&format!("no uncertainty: {e}"));
+                id.report.reason.push_str(&format!("no uncertainty: {e}"));
             }
         }
-    } else if status != SegmentStatus::Failed {
-        status = SegmentStatus::Failed;
-        reason = format!("{}; no DOC solution at the final weights", outer.reason);
+        judge_fit(
+            &mut id,
+            evaluator,
+            gamma_jacobian.as_deref(),
+            fit,
+            noise_deg,
+        );
+    } else if id.report.status != SegmentStatus::Failed {
+        id.report.status = SegmentStatus::Failed;
+        id.report.reason = format!("{}; no DOC solution at the final weights", outer.reason);
     }
-    let report = SegmentReport {
-        id: span.id,
-        start: span.start,
-        end: span.end,
-        status,
-        reason,
-        weights,
-        weight_std,
-        rmse_deg,
-        solve_time_s: evaluator.elapsed_s(),
-        doc_solves: evaluator.doc_solves(),
-        method,
-        singular_values,
+    if id.report.fit.noise_deg.is_empty() {
+        id.report.fit.noise_deg = noise_deg.map(|n| n.to_vec()).unwrap_or_default();
+    }
+    id.report.doc_solves = evaluator.doc_solves();
+    id.report.solve_time_s = evaluator.elapsed_s();
+    id
+}
+
+/// The fit verdict of the last solution ([`verdict`]) into `id`: its numbers, the status
+/// (`poor_fit` when the model does not explain the movement) and the reason.
+fn judge_fit(
+    id: &mut Identification,
+    evaluator: &DocEvaluator,
+    gamma_jacobian: Option<&[[f64; NUM_GAMMA]]>,
+    fit: &FitSettings,
+    noise_deg: Option<[f64; 2]>,
+) {
+    let residuals: Vec<[f64; 2]> = evaluator
+        .last()
+        .map(|(_, sol, _)| evaluator.residuals_of(&sol.x))
+        .unwrap_or_default()
+        .chunks_exact(2)
+        .skip(1)
+        .map(|r| [r[0], r[1]])
+        .collect();
+    let (absorbed, note) = absorbed_directions(evaluator, gamma_jacobian);
+    if let Some(note) = note {
+        id.report.reason.push_str("; ");
+        id.report.reason.push_str(&note);
+    }
+    match verdict::judge(&residuals, &absorbed, noise_deg, fit) {
+        Ok(v) => {
+            let status = v.status(id.report.status);
+            let mut reason = if status == SegmentStatus::PoorFit {
+                format!("{}; {}", v.poor_fit_reason(), id.report.reason)
+            } else {
+                id.report.reason.clone()
+            };
+            reason.push_str("; ");
+            reason.push_str(&v.noise_summary());
+            id.report.status = status;
+            id.report.reason = reason;
+            *id.report.fit = v.report();
+            id.verdict = Some(v);
+        }
+        Err(e) => {
+            id.report.status = id.report.status.worst(SegmentStatus::Failed);
+            id.report.reason = format!("{}; no fit verdict: {e}", id.report.reason);
+        }
+    }
+}
+
+/// The directions the fit absorbs, rows of nodes 1..N: `dq/dgamma` and `dq/dq_init`
+/// ([`start_posture`]). Without them, `NUM_GAMMA` parameters and the raw residual (with a
+/// note saying why).
+fn absorbed_directions(
+    evaluator: &DocEvaluator,
+    gamma_jacobian: Option<&[[f64; NUM_GAMMA]]>,
+) -> (verdict::Absorbed, Option<String>) {
+    let plain = verdict::Absorbed::Parameters(NUM_GAMMA);
+    let Some(dq) = gamma_jacobian else {
+        return (plain, None);
     };
-    Identification {
-        report,
-        reconstruction,
-        objective,
-        gamma: outer.gamma,
+    let Some((_, sol, _)) = evaluator.last() else {
+        return (plain, None);
+    };
+    // The identification's own DOC accuracy (its default IPM settings, tol 1e-10).
+    let ipm = IocSettings::default().ipm;
+    let start = match start_posture::start_jacobian(evaluator.doc(), sol, &ipm) {
+        Ok(j0) => j0,
+        Err(e) => {
+            let note = format!("within-noise test without the start posture's effect: {e}");
+            return (plain, Some(note));
+        }
+    };
+    if start.len() != dq.len() {
+        return (plain, None);
     }
+    let rows = dq.len().saturating_sub(2);
+    let d = nalgebra::DMatrix::from_fn(rows, NUM_GAMMA + 2, |i, k| {
+        if k < NUM_GAMMA {
+            dq[i + 2][k]
+        } else {
+            start[i + 2][k - NUM_GAMMA]
+        }
+    });
+    (verdict::Absorbed::Directions(d), None)
 }
 
 fn named(values: &[f64; NUM_COSTS]) -> BTreeMap<String, f64> {

@@ -2,7 +2,7 @@
 
 use super::stream::{Identified, Reconstructed, SegmentIdentifier};
 use crate::arm::ArmConfig;
-use crate::ioc::{self, IocSettings, Observation};
+use crate::ioc::{self, FitSettings, IocSettings, Observation};
 use crate::report::{Method, SegmentReport, SegmentSpan, SegmentStatus};
 use crate::segment::{PointingTarget, Segment};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -12,6 +12,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 pub struct IocIdentifier {
     config: ArmConfig,
     settings: IocSettings,
+    fit: FitSettings,
     bar_x: f64,
     method: Method,
 }
@@ -21,9 +22,16 @@ impl IocIdentifier {
         Self {
             config,
             settings,
+            fit: FitSettings::default(),
             bar_x,
             method,
         }
+    }
+
+    /// The same with these fit-verdict settings (default: `FitSettings::default()`).
+    pub fn with_fit(mut self, fit: FitSettings) -> Self {
+        self.fit = fit;
+        self
     }
 
     /// Where pointing movements end, for the segmenter: this arm's links and the bar.
@@ -52,9 +60,11 @@ impl SegmentIdentifier for IocIdentifier {
             ioc::identify_span(
                 &self.config,
                 &self.settings,
+                &self.fit,
                 &obs,
                 self.bar_x,
                 self.method,
+                None,
                 span,
             )
         }));

@@ -7,7 +7,7 @@
 //! in order, then `-p` overrides in order. Nested YAML maps are ROS's dotted names:
 //! `segmenter.onset_speed` is `segmenter: {onset_speed: ..}`.
 
-use crate::ioc::IocSettings;
+use crate::ioc::{FitSettings, IocSettings};
 use crate::report::Method;
 use crate::segment::SegmenterSettings;
 use serde::{Deserialize, Serialize};
@@ -66,6 +66,8 @@ pub struct NodeParams {
     /// The identification (`crate::ioc`): grid nodes, budgets, tolerances. Its DOC solver is
     /// the `solver` section of `arm_config`.
     pub ioc: IocSettings,
+    /// The fit verdict (`crate::ioc::verdict`): model tolerance, noise test level.
+    pub fit: FitSettings,
 }
 
 impl Default for NodeParams {
@@ -80,6 +82,7 @@ impl Default for NodeParams {
             shutdown_grace_s: 10.0,
             segmenter: SegmenterSettings::default(),
             ioc: IocSettings::default(),
+            fit: FitSettings::default(),
         }
     }
 }
@@ -108,6 +111,9 @@ impl NodeParams {
             .validate()
             .map_err(|e| ParamError::Invalid(e.to_string()))?;
         self.ioc
+            .validate()
+            .map_err(|e| ParamError::Invalid(e.to_string()))?;
+        self.fit
             .validate()
             .map_err(|e| ParamError::Invalid(e.to_string()))
     }
