@@ -180,6 +180,7 @@ fn pointing_segment(id: u32, t0: f64) -> Segment {
         peak_speed: 1.0,
         x_end: BAR_X,
         verdict: Verdict::Pointing,
+        ..Segment::default()
     }
 }
 

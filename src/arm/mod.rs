@@ -26,4 +26,4 @@ pub use config::{ArmConfig, ArmParams, ConfigError, CostScales, Limits};
 pub use cost::{CostTerm, NUM_COSTS};
 pub use doc::{ArmDoc, DocError, DocSpec, Trajectory};
 pub use layout::{Layout, KKT_HALF_BANDWIDTH};
-pub use model::{ArmModel, Matrix2x6, Posture, TipOrder};
+pub use model::{fingertip_x, fingertip_x_gradient, ArmModel, Matrix2x6, Posture, TipOrder};

@@ -69,6 +69,19 @@ impl TipOrder {
     }
 }
 
+/// Fingertip x (m) of the planar arm with links `l1`, `l2` (m) at joint angles `q` (rad):
+/// `l1 cos q1 + l2 cos(q1 + q2)` (the first row of [`ArmModel::fingertip`]).
+pub fn fingertip_x(l1: f64, l2: f64, q: [f64; 2]) -> f64 {
+    l1 * q[0].cos() + l2 * (q[0] + q[1]).cos()
+}
+
+/// Gradient of [`fingertip_x`] with respect to `q` (m/rad): the first row of the fingertip
+/// Jacobian, `[-l1 sin q1 - l2 sin(q1 + q2), -l2 sin(q1 + q2)]`.
+pub fn fingertip_x_gradient(l1: f64, l2: f64, q: [f64; 2]) -> [f64; 2] {
+    let s12 = (q[0] + q[1]).sin();
+    [-l1 * q[0].sin() - l2 * s12, -l2 * s12]
+}
+
 // The link forms w are (1, 0), (0, omega) and (-omega^2, alpha); with `S` the +90 degree
 // rotation (`dR/dtheta = R S`) the derivatives below are `l R S w`, `l R dw/domega`,
 // `l R dw/dalpha`, written out so that no work goes into the structural zeros.
@@ -106,16 +119,17 @@ impl ArmModel {
     pub fn fingertip(&self, q: [f64; 2]) -> Vector2<f64> {
         let p = Posture::new(q);
         let (l1, l2) = (self.params.l1, self.params.l2);
-        Vector2::new(l1 * p.c1 + l2 * p.c12, l1 * p.s1 + l2 * p.s12)
+        Vector2::new(fingertip_x(l1, l2, q), l1 * p.s1 + l2 * p.s12)
     }
 
     /// Fingertip Jacobian `J(q) = dP/dq`.
     pub fn jacobian(&self, q: [f64; 2]) -> Matrix2<f64> {
         let p = Posture::new(q);
         let (l1, l2) = (self.params.l1, self.params.l2);
+        let dx = fingertip_x_gradient(l1, l2, q);
         Matrix2::new(
-            -l1 * p.s1 - l2 * p.s12,
-            -l2 * p.s12,
+            dx[0],
+            dx[1],
             l1 * p.c1 + l2 * p.c12,
             l2 * p.c12,
         )

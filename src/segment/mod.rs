@@ -5,20 +5,37 @@
 //! [`DropReason`] for a sample it refuses (bad time, NaN, lengths that disagree, joints
 //! missing). The node and the replay harness feed it the same way.
 //!
-//! The joint speed `|dq|` (rad/s) is estimated over a centred window. A movement starts
-//! (after at least `min_rest` s at rest) when the speed exceeds `onset_speed`, and ends
-//! when it has stayed below `offset_speed < onset_speed` for `offset_hold` s. Onset and
-//! offset are then moved to where the speed is near zero, `max(rest_speed, rest_fraction *
-//! peak)`. A movement is a pointing movement ([`Verdict::Pointing`]) when it lasts between
-//! `min_duration` and `max_duration` and its final fingertip x is within `bar_tolerance` of
-//! the bar; anything else (for example the return to the start posture) is
-//! [`Verdict::Rejected`] with a reason.
+//! A movement is what separates two rests, and every test is in units of the measured
+//! noise, so that the same settings hold from 30 to 500 Hz and from clean to 1 deg noise:
+//!
+//! - [`noise`]: each joint's noise, measured online at rest (MAD of the residual of a local
+//!   line; blind to slow drift), on every [`Segment`] as `noise_deg`, and
+//!   [`rest_noise_deg`] for a slice of rest samples (e.g. the rests of a CSV).
+//! - `segmenter`: the state machine. An onset is a smoothed posture several noise
+//!   standard deviations away from the rest posture; the movement ends after a hold at
+//!   rest (every joint's slope within the noise).
+//! - `boundary`: onset and offset refined on the posture (a power-law departure fit).
+//! - [`verdict`]: the pointing test: the final rest's mean fingertip x on the bar within
+//!   `pointing_factor` standard deviations (joint noise through the arm Jacobian), floored
+//!   at `pointing_floor` and capped by `bar_tolerance`; [`pointing_test`] is pure.
+//! - `close`: the checks in order (rest before, duration floors and caps, pointing) and
+//!   the emitted [`Segment`], which carries the rests around the movement.
+//!
+//! The absolute speeds and durations of [`SegmenterSettings`] are only floors and caps.
 
+mod boundary;
+mod close;
 mod input;
+mod movement;
+pub mod noise;
 mod segmenter;
 mod settings;
 mod speed;
+pub mod verdict;
 
 pub use input::{DropKind, DropReason, JointInput};
-pub use segmenter::{PointingTarget, Segment, Segmenter, SegmenterStats, Verdict};
+pub use movement::{RestPosture, Segment, SegmenterStats};
+pub use noise::{rest_noise_deg, RestSliceError};
+pub use segmenter::Segmenter;
 pub use settings::{SegmenterSettings, SettingsError};
+pub use verdict::{pointing_test, PointingCheck, PointingTarget, PointingTolerance, Verdict};

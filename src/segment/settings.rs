@@ -11,43 +11,68 @@ pub struct SettingsError {
     pub problem: &'static str,
 }
 
-/// Thresholds and durations of the segmenter (speeds in rad/s, times in s, lengths in m).
+/// Settings of the segmenter (speeds in rad/s, times in s, lengths in m).
 ///
-/// The joint speed is the Euclidean norm of the two joint velocities, estimated over a
-/// centred window of `speed_window` seconds (a local least-squares slope of the angles, or
-/// the mean of the reported velocities), so it lags the stream by half a window.
+/// Detection adapts to the stream: the per-joint noise is measured at rest (see
+/// [`super::noise`]) and the tests are in units of it (`*_sigmas`). The absolute speeds,
+/// durations and lengths below are only optional floors and caps on those tests; their
+/// defaults admit movements of >= 2 deg joint travel, peak speeds >= 0.1 rad/s, durations
+/// 0.3-3 s and pauses >= 150 ms at 100 Hz and 0.3 deg noise.
+///
+/// Angles are smoothed by a local least-squares line over a centred window of
+/// `speed_window` seconds, widened to `min_window_samples` samples at low rates, so the
+/// segmenter lags the stream by half a window.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SegmenterSettings {
     /// Names of the shoulder and elbow joints in the `JointState` messages.
     pub joint_names: [String; 2],
-    /// Width of the centred window over which the joint speed is estimated.
+    /// Width of the centred smoothing window (s).
     pub speed_window: f64,
-    /// A movement starts when the speed rises above this.
+    /// The smoothing window holds at least this many samples (widens it at low rates).
+    pub min_window_samples: usize,
+    /// Onset: the smoothed posture is this many standard deviations (of the difference
+    /// between smoothed posture and rest posture, from the measured noise) away from the
+    /// rest posture, on some joint.
+    pub onset_sigmas: f64,
+    /// At rest: every joint's smoothed speed is below this many standard deviations of its
+    /// noise (on the centred window and on the trailing `settle_window`).
+    pub still_sigmas: f64,
+    /// Trailing window over which the stillness at the end of a movement is also tested,
+    /// so that slow movements are not taken as still (s).
+    pub settle_window: f64,
+    /// Rest posture before an onset: mean of the angles over at most this trailing time (s).
+    pub rest_window: f64,
+    /// Cap: a smoothed joint speed (norm) above this always counts as motion.
     pub onset_speed: f64,
-    /// A movement ends when the speed stays below this for `offset_hold` (hysteresis:
-    /// `offset_speed < onset_speed`).
+    /// Cap: a movement is not at rest while its smoothed speed is above this.
     pub offset_speed: f64,
-    /// Time the speed must stay below `offset_speed` before the movement is declared over.
+    /// A movement ends after this long at rest (s).
     pub offset_hold: f64,
-    /// "Near zero": onset and offset are moved to where the speed falls to
-    /// `max(rest_speed, rest_fraction * peak speed)`.
+    /// Fallback boundary refinement (when the shape fit fails): onset and offset go where
+    /// the speed falls to `max(rest_speed, rest_fraction * peak speed, noise)`.
     pub rest_speed: f64,
     /// See `rest_speed`.
     pub rest_fraction: f64,
-    /// When the angles at rest spread less than this (3 standard deviations, rad), the
-    /// onset and offset are then placed on the angles themselves: the last sample at the
-    /// rest posture and the first at the final one (exact for clean data).
+    /// When the measured noise is below this (rad), the data are taken as clean and the
+    /// boundaries are placed on the angles themselves (exact to the sample).
     pub precise_rest_noise: f64,
-    /// Time at rest (speed below `offset_speed`) required before an onset counts.
+    /// Floor on the measured noise used in the tests (deg); also the noise of clean data.
+    pub noise_floor_deg: f64,
+    /// Floor: rest required before an onset (s).
     pub min_rest: f64,
-    /// Shorter movements are reported as rejected.
+    /// Floor: shorter movements are rejected (s).
     pub min_duration: f64,
-    /// Longer movements are reported as rejected (and bound the memory used).
+    /// Cap: longer movements are rejected (and bound the memory used) (s).
     pub max_duration: f64,
-    /// A larger jump between two samples restarts the segmenter.
+    /// A larger jump between two samples restarts the segmenter (s).
     pub max_gap: f64,
-    /// A movement is a pointing movement when its final fingertip x is this close to the bar.
+    /// Pointing test: the final rest's mean fingertip x is within `pointing_factor` standard
+    /// deviations of it (joint noise through the arm Jacobian) of the bar ...
+    pub pointing_factor: f64,
+    /// ... with at least this tolerance (floor, m) ...
+    pub pointing_floor: f64,
+    /// ... and at most this one (cap, m).
     pub bar_tolerance: f64,
 }
 
@@ -55,18 +80,26 @@ impl Default for SegmenterSettings {
     fn default() -> Self {
         Self {
             joint_names: ["shoulder".to_string(), "elbow".to_string()],
-            speed_window: 0.25,
-            onset_speed: 0.3,
-            offset_speed: 0.15,
-            offset_hold: 0.15,
+            speed_window: 0.1,
+            min_window_samples: 7,
+            onset_sigmas: 6.0,
+            still_sigmas: 3.5,
+            settle_window: 0.25,
+            rest_window: 0.5,
+            onset_speed: 0.6,
+            offset_speed: 0.3,
+            offset_hold: 0.1,
             rest_speed: 0.03,
             rest_fraction: 0.03,
-            precise_rest_noise: 1e-3,
-            min_rest: 0.2,
-            min_duration: 0.4,
+            precise_rest_noise: 1e-6,
+            noise_floor_deg: 0.01,
+            min_rest: 0.1,
+            min_duration: 0.2,
             max_duration: 4.0,
             max_gap: 0.25,
-            bar_tolerance: 0.02,
+            pointing_factor: 4.0,
+            pointing_floor: 0.003,
+            bar_tolerance: 0.015,
         }
     }
 }
@@ -107,6 +140,12 @@ impl SegmenterSettings {
             ("max_duration", self.max_duration),
             ("max_gap", self.max_gap),
             ("bar_tolerance", self.bar_tolerance),
+            ("onset_sigmas", self.onset_sigmas),
+            ("still_sigmas", self.still_sigmas),
+            ("settle_window", self.settle_window),
+            ("rest_window", self.rest_window),
+            ("noise_floor_deg", self.noise_floor_deg),
+            ("pointing_factor", self.pointing_factor),
         ];
         for (field, value) in positive {
             if !(value.is_finite() && value > 0.0) {
@@ -118,6 +157,7 @@ impl SegmenterSettings {
             ("min_rest", self.min_rest),
             ("min_duration", self.min_duration),
             ("precise_rest_noise", self.precise_rest_noise),
+            ("pointing_floor", self.pointing_floor),
         ];
         for (field, value) in non_negative {
             if !(value.is_finite() && value >= 0.0) {
@@ -129,6 +169,20 @@ impl SegmenterSettings {
                 "rest_fraction",
                 self.rest_fraction,
                 "must be in [0, 1)",
+            ));
+        }
+        if self.min_window_samples < 3 {
+            return Err(SettingsError {
+                field: "min_window_samples",
+                value: self.min_window_samples.to_string(),
+                problem: "must be at least 3",
+            });
+        }
+        if self.pointing_floor > self.bar_tolerance {
+            return Err(bad(
+                "pointing_floor",
+                self.pointing_floor,
+                "must not exceed bar_tolerance",
             ));
         }
         if self.offset_speed >= self.onset_speed {

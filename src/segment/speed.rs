@@ -1,4 +1,6 @@
-//! Joint speed over a centred time window, from angles or reported velocities.
+//! Smoothing over a centred time window: a local least-squares line through the angles
+//! (level, slope and the slope's noise scale), and the joint speed from the slope or from
+//! the reported velocities.
 
 use std::collections::VecDeque;
 
@@ -10,17 +12,36 @@ pub(crate) struct Sample {
     pub v: Option<[f64; 2]>,
     /// Filtered joint speed (rad/s); NaN until its window is complete.
     pub speed: f64,
+    /// Local line at this sample, once its window is complete.
+    pub fit: Fit,
 }
 
-/// Speed at `buf[j]` from the samples within `half` seconds of it (and at least the nearest
-/// neighbour on each side). Uses the mean of the reported velocities when every sample of
-/// the window has them, otherwise the least-squares slope of each angle over the window
-/// (a first-order Savitzky-Golay derivative, valid for irregular sampling). Centred, so
-/// it has no lag; noise is reduced by the window length.
-pub(crate) fn window_speed(buf: &VecDeque<Sample>, j: usize, half: f64) -> f64 {
+/// Local least-squares line through the angles of a window, evaluated at its sample.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct Fit {
+    /// Smoothed angles (rad).
+    pub level: [f64; 2],
+    /// Slopes (rad/s).
+    pub slope: [f64; 2],
+    /// `sum (t - mean t)^2` over the window: the slope's standard deviation is
+    /// `sigma / sqrt(sxx)` under white noise of `sigma`.
+    pub sxx: f64,
+    /// Samples in the window.
+    pub n: usize,
+}
+
+impl Fit {
+    /// Largest `|slope_j| / (sigma_j / sqrt(sxx))` over the joints.
+    pub fn slope_sigmas(&self, sigma: [f64; 2]) -> f64 {
+        let r = self.sxx.sqrt();
+        (self.slope[0].abs() * r / sigma[0]).max(self.slope[1].abs() * r / sigma[1])
+    }
+}
+
+/// Bounds `lo..=hi` of the window of `buf[j]`: the samples within `half` seconds of it and
+/// at least the nearest neighbour on each side.
+fn window(buf: &VecDeque<Sample>, j: usize, half: f64) -> (usize, usize) {
     let tj = buf[j].t;
-    // Tolerance so that samples exactly half a window away count on both sides despite
-    // rounding of the time stamps, keeping the window symmetric.
     let half = half * (1.0 + 1e-9);
     let mut lo = j;
     while lo > 0 && (tj - buf[lo - 1].t <= half || lo == j) {
@@ -30,6 +51,54 @@ pub(crate) fn window_speed(buf: &VecDeque<Sample>, j: usize, half: f64) -> f64 {
     while hi + 1 < buf.len() && (buf[hi + 1].t - tj <= half || hi == j) {
         hi += 1;
     }
+    (lo, hi)
+}
+
+/// Least-squares line through the angles of `buf[lo..=hi]`, evaluated at time `tj`.
+pub(crate) fn line_fit(buf: &VecDeque<Sample>, lo: usize, hi: usize, tj: f64) -> Fit {
+    let window = buf.range(lo..=hi);
+    let count = (hi - lo + 1) as f64;
+    let t_mean = window.clone().map(|s| s.t - tj).sum::<f64>() / count;
+    let q_sum = window
+        .clone()
+        .fold([0.0; 2], |acc, s| [acc[0] + s.q[0], acc[1] + s.q[1]]);
+    let q_mean = [q_sum[0] / count, q_sum[1] / count];
+    let (mut stt, mut sq0, mut sq1) = (0.0, 0.0, 0.0);
+    for s in window {
+        let dt = s.t - tj - t_mean;
+        stt += dt * dt;
+        sq0 += dt * (s.q[0] - q_mean[0]);
+        sq1 += dt * (s.q[1] - q_mean[1]);
+    }
+    let slope = if stt > 0.0 {
+        [sq0 / stt, sq1 / stt]
+    } else {
+        [0.0, 0.0]
+    };
+    Fit {
+        level: [
+            q_mean[0] - slope[0] * t_mean,
+            q_mean[1] - slope[1] * t_mean,
+        ],
+        slope,
+        sxx: stt,
+        n: hi - lo + 1,
+    }
+}
+
+/// The local line of `buf[j]` over its centred window of half-width `half` (s).
+pub(crate) fn window_fit(buf: &VecDeque<Sample>, j: usize, half: f64) -> Fit {
+    let (lo, hi) = window(buf, j, half);
+    line_fit(buf, lo, hi, buf[j].t)
+}
+
+/// Speed at `buf[j]` from the samples within `half` seconds of it (and at least the nearest
+/// neighbour on each side). Uses the mean of the reported velocities when every sample of
+/// the window has them, otherwise the least-squares slope of each angle over the window
+/// (a first-order Savitzky-Golay derivative, valid for irregular sampling). Centred, so
+/// it has no lag; noise is reduced by the window length.
+pub(crate) fn window_speed(buf: &VecDeque<Sample>, j: usize, half: f64) -> f64 {
+    let (lo, hi) = window(buf, j, half);
     if hi == lo {
         return buf[j].v.map_or(0.0, |v| v[0].hypot(v[1]));
     }
@@ -44,22 +113,8 @@ pub(crate) fn window_speed(buf: &VecDeque<Sample>, j: usize, half: f64) -> f64 {
         }
         return (mean[0] / count).hypot(mean[1] / count);
     }
-    let t_mean = window.clone().map(|s| s.t - tj).sum::<f64>() / count;
-    let q_mean = window
-        .clone()
-        .fold([0.0; 2], |acc, s| [acc[0] + s.q[0], acc[1] + s.q[1]]);
-    let q_mean = [q_mean[0] / count, q_mean[1] / count];
-    let (mut stt, mut sq0, mut sq1) = (0.0, 0.0, 0.0);
-    for s in window {
-        let dt = s.t - tj - t_mean;
-        stt += dt * dt;
-        sq0 += dt * (s.q[0] - q_mean[0]);
-        sq1 += dt * (s.q[1] - q_mean[1]);
-    }
-    if stt <= 0.0 {
-        return 0.0;
-    }
-    (sq0 / stt).hypot(sq1 / stt)
+    let fit = line_fit(buf, lo, hi, buf[j].t);
+    fit.slope[0].hypot(fit.slope[1])
 }
 
 #[cfg(test)]
@@ -75,6 +130,7 @@ mod tests {
                     q: f(t),
                     v: None,
                     speed: f64::NAN,
+                    fit: Fit::default(),
                 }
             })
             .collect()
