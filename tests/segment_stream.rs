@@ -167,17 +167,21 @@ fn reported_velocities_are_used() {
         )
     });
     check(&segs, &s, 0.0101);
-    // Velocity-based and angle-based speeds differ slightly, so a boundary may move by a
-    // sample, but the velocities must really be read: with zero velocities nothing moves.
-    let (none, seg) = run_with(&s, |_, _, q, _| {
+    // Detection is on the angles (in units of their measured noise), so reported
+    // velocities do not change the segments; they must really be read, though: the peak
+    // speed is theirs (zero velocities give a zero peak on the same segments).
+    // (Before the noise-relative detection, zero velocities meant no segment at all.)
+    let (zero, seg) = run_with(&s, |_, _, q, _| {
         (
             vec!["shoulder".into(), "elbow".into()],
             vec![q[0], q[1]],
             vec![0.0, 0.0],
         )
     });
-    assert!(none.is_empty(), "{none:?}");
-    assert_eq!(seg.stats().segments, 0);
+    check(&zero, &s, 0.0101);
+    assert!(zero.iter().all(|g| g.peak_speed == 0.0));
+    assert!(segs.iter().all(|g| g.peak_speed > 0.5));
+    assert_eq!(seg.stats().segments, s.truth.len() as u32);
 }
 
 #[test]
@@ -355,7 +359,10 @@ fn short_unrested_long_and_unfinished_movements_are_rejected() {
     for g in &segs {
         eprintln!("{} [{:.2}, {:.2}] {:?}", g.id, g.start, g.end, g.verdict);
     }
-    assert_eq!(segs.len(), 5);
+    // The slow movement rejected at max_duration goes on: its remainder is a movement
+    // with no rest before it (the posture detector sees it, where the old absolute speed
+    // threshold did not), rejected by the rest test.
+    assert_eq!(segs.len(), 6);
     assert!(
         reason(&segs[0]).contains("below min_duration"),
         "{}",
@@ -377,12 +384,17 @@ fn short_unrested_long_and_unfinished_movements_are_rejected() {
         reason(&segs[3])
     );
     assert!(
-        reason(&segs[4]).contains("stream ended"),
+        reason(&segs[4]).contains("of rest before the onset"),
         "{}",
         reason(&segs[4])
     );
-    assert!((segs[4].end - s.t[cut - 1]).abs() < 1e-12);
-    assert_eq!(seg.stats().rejected, 5);
+    assert!(
+        reason(&segs[5]).contains("stream ended"),
+        "{}",
+        reason(&segs[5])
+    );
+    assert!((segs[5].end - s.t[cut - 1]).abs() < 1e-12);
+    assert_eq!(seg.stats().rejected, 6);
 }
 
 #[test]
@@ -464,7 +476,7 @@ fn settings_validate_and_name_the_field() {
     let cases: Vec<(SegmenterSettings, &str)> = vec![
         (
             SegmenterSettings {
-                offset_speed: 0.5,
+                offset_speed: 0.7,
                 ..ok.clone()
             },
             "offset_speed",

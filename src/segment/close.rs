@@ -121,7 +121,7 @@ impl Segmenter {
         if far > 0 {
             let d = progress(&rq[..=far], end_rest, rq[far], sigma);
             if let Some(t0) = fit_departure(&rt[..=far], &d, self.smooth_samples()) {
-                return until - nearest(&rt, -t0);
+                return until - nearest(&rt, t0);
             }
         }
         let from = m.still_since.unwrap_or(until).saturating_sub(on).min(t.len() - 1);
@@ -201,7 +201,7 @@ impl Segmenter {
         };
         self.emit(on, until, &m, Verdict::Rejected(reason), Some(rest_before), Vec::new(), None, out);
         self.floor = until;
-        self.floor_t = f64::NAN;
+        self.floor_t = self.buf[until - self.base].t;
         self.phase = Phase::Rest;
     }
 

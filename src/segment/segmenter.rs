@@ -282,14 +282,24 @@ impl Segmenter {
             Phase::Moving(mut m) => {
                 m.peak = m.peak.max(speed);
                 let still = self.is_still(j, &fit, speed, m.peak);
-                if still {
-                    let since = *m.still_since.get_or_insert(g);
-                    if t - self.buf[since - self.base].t >= self.settings.offset_hold {
+                let held = |since: usize, at: f64| at - self.buf[since - self.base].t;
+                match (still, m.still_since) {
+                    // Came to rest and has stayed long enough for the final rest to be
+                    // measured (`offset_hold + rest_window`): close.
+                    (true, Some(since))
+                        if held(since, t) >= self.settings.offset_hold + self.settings.rest_window =>
+                    {
                         self.close(m, g, out);
                         return;
                     }
-                } else {
-                    m.still_since = None;
+                    (true, since) => m.still_since = Some(since.unwrap_or(g)),
+                    // The rest ends: close on it if it lasted `offset_hold`, else the
+                    // movement goes on.
+                    (false, Some(since)) if held(since, self.buf[j - 1].t) >= self.settings.offset_hold => {
+                        self.close(m, g - 1, out);
+                        return;
+                    }
+                    (false, _) => m.still_since = None,
                 }
                 self.phase = Phase::Moving(m);
                 let t_detect = self.buf[m.detect - self.base].t;

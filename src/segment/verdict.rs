@@ -49,6 +49,8 @@ pub struct PointingCheck {
     pub miss: f64,
     /// Number of final-rest samples.
     pub samples: usize,
+    /// Factor, floor and cap the tolerance came from.
+    pub limits: PointingTolerance,
 }
 
 impl PointingCheck {
@@ -61,25 +63,19 @@ impl PointingCheck {
         (!self.passed()).then(|| {
             format!(
                 "pointing test: ends with the fingertip at x = {:.4} m, {:.4} m from the bar at \
-                 {:.4} m (tolerance {:.4} m = clamp of {:.1} x sigma_x {:.5} m over {} rest \
-                 samples): not a pointing movement",
+                 {:.4} m; tolerance {:.4} m ({:.1} x sigma_x {:.5} m over {} rest samples, \
+                 floor {:.4} m, cap {:.4} m): not a pointing movement",
                 self.x_end,
                 self.miss,
                 bar_x,
                 self.tolerance,
-                self.tolerance_factor(),
+                self.limits.factor,
                 self.sigma_x,
-                self.samples
+                self.samples,
+                self.limits.floor,
+                self.limits.cap
             )
         })
-    }
-
-    fn tolerance_factor(&self) -> f64 {
-        if self.sigma_x > 0.0 {
-            self.tolerance / self.sigma_x
-        } else {
-            f64::INFINITY
-        }
     }
 }
 
@@ -110,6 +106,7 @@ pub fn pointing_test(
         tolerance,
         miss: (x_end - target.bar_x).abs(),
         samples: q_rest.len(),
+        limits: *tol,
     })
 }
 
