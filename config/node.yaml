@@ -10,20 +10,28 @@ rioc:
     queue_capacity: 8             # segments waiting for identification; more are rejected
     diagnostics_period_s: 1.0     # period of /diagnostics [s]
     shutdown_grace_s: 10.0        # on Ctrl-C, time left to queued identifications [s]
-    segmenter:
+    segmenter:                    # tests are in units of the measured joint noise; absolute values are floors/caps
       joint_names: [shoulder, elbow]  # JointState names of the two joints (order free)
-      speed_window: 0.25          # centred window of the joint-speed estimate [s]
-      onset_speed: 0.3            # a movement starts above this joint speed [rad/s]
-      offset_speed: 0.15          # ... and ends below this one (hysteresis) [rad/s]
-      offset_hold: 0.15           # for at least this long [s]
-      rest_speed: 0.03            # "near zero" speed floor for the onset/offset refinement [rad/s]
+      speed_window: 0.1           # centred smoothing window [s] ...
+      min_window_samples: 7       # ... widened to hold this many samples at low rates
+      onset_sigmas: 6.0           # onset: smoothed posture this many noise std away from the rest posture
+      still_sigmas: 3.0           # at rest: every joint's slope within this many noise std
+      settle_window: 0.25         # cap of the trailing window of the stillness test (slow movements) [s]
+      rest_window: 0.5            # rest posture: mean over at most this trailing time [s]
+      onset_speed: 2.0            # cap: a smoothed speed above this always counts as motion [rad/s]
+      offset_speed: 0.45          # cap: not at rest while the smoothed speed is above this [rad/s]
+      offset_hold: 0.1            # a movement ends after this long at rest [s]
+      rest_speed: 0.03            # fallback refinement: "near zero" speed floor [rad/s] ...
       rest_fraction: 0.03         # ... or this fraction of the peak speed, if larger
-      precise_rest_noise: 0.001   # clean angles (3 std at rest below this): boundaries on the angles [rad]
-      min_rest: 0.2               # rest required before an onset [s]
-      min_duration: 0.4           # shorter movements are rejected [s]
-      max_duration: 4.0           # longer movements are rejected [s]
+      precise_rest_noise: 0.001   # clean angles (3 noise std below this): boundaries exact on the angles [rad]
+      noise_floor_deg: 0.01       # floor of the measured noise used by the tests [deg]
+      min_rest: 0.1               # floor: rest required before an onset [s]
+      min_duration: 0.2           # floor: shorter movements are rejected [s]
+      max_duration: 4.0           # cap: longer movements are rejected [s]
       max_gap: 0.25               # a larger gap in the stream restarts segmentation [s]
-      bar_tolerance: 0.02         # pointing: final fingertip x within this of bar_x [m]
+      pointing_factor: 4.0        # pointing: final rest's mean fingertip x within this x its std of bar_x,
+      pointing_floor: 0.003       # ... floored at this [m]
+      bar_tolerance: 0.015        # ... and capped at this [m]
     ioc:                          # identification (crate::ioc::IocSettings; others default)
       nodes: 50                   # DOC grid intervals N
       max_iterations: 50          # outer-loop iterations per segment

@@ -476,7 +476,7 @@ fn settings_validate_and_name_the_field() {
     let cases: Vec<(SegmenterSettings, &str)> = vec![
         (
             SegmenterSettings {
-                offset_speed: 0.7,
+                offset_speed: 2.5,
                 ..ok.clone()
             },
             "offset_speed",

@@ -127,12 +127,7 @@ impl ArmModel {
         let p = Posture::new(q);
         let (l1, l2) = (self.params.l1, self.params.l2);
         let dx = fingertip_x_gradient(l1, l2, q);
-        Matrix2::new(
-            dx[0],
-            dx[1],
-            l1 * p.c1 + l2 * p.c12,
-            l2 * p.c12,
-        )
+        Matrix2::new(dx[0], dx[1], l1 * p.c1 + l2 * p.c12, l2 * p.c12)
     }
 
     /// `Jdot(q, dq) dq`, the velocity-product part of the fingertip acceleration.

@@ -54,7 +54,13 @@ fn mean(q: &[[f64; 2]]) -> [f64; 2] {
 impl Segmenter {
     /// Half-width in samples of the smoothing used to locate the rise.
     fn smooth_samples(&self) -> usize {
-        let dt = self.buf.iter().rev().take(2).map(|s| s.t).fold(f64::NAN, |a, b| a - b);
+        let dt = self
+            .buf
+            .iter()
+            .rev()
+            .take(2)
+            .map(|s| s.t)
+            .fold(f64::NAN, |a, b| a - b);
         let dt = if dt.is_finite() && dt > 0.0 { dt } else { 0.01 };
         ((self.half() / dt).round() as usize).max(1)
     }
@@ -74,24 +80,38 @@ impl Segmenter {
             let eps = 3.0 * raw[0].max(raw[1]) + 1e-9;
             let dev: Vec<f64> = q
                 .iter()
-                .map(|p| (p[0] - m.rest_mean[0]).abs().max((p[1] - m.rest_mean[1]).abs()))
+                .map(|p| {
+                    (p[0] - m.rest_mean[0])
+                        .abs()
+                        .max((p[1] - m.rest_mean[1]).abs())
+                })
                 .collect();
             if let Some(k) = last_at_rest(&dev, eps) {
                 return lo + k;
             }
         }
-        let far = end_rest.map_or_else(|| farthest(&q, m.rest_mean, sigma), |e| {
-            // Up to the first sample closest to the end posture.
-            farthest(&q, m.rest_mean, sigma).min(nearest_posture(&q, e, sigma))
-        });
+        let far = end_rest.map_or_else(
+            || farthest(&q, m.rest_mean, sigma),
+            |e| {
+                // Up to the first sample closest to the end posture.
+                farthest(&q, m.rest_mean, sigma).min(nearest_posture(&q, e, sigma))
+            },
+        );
         if far > 0 {
             let d = progress(&q[..=far], m.rest_mean, q[far], sigma);
             if let Some(t0) = fit_departure(&t[..=far], &d, self.smooth_samples()) {
                 return lo + nearest(&t, t0);
             }
         }
-        let speed: Vec<f64> = self.buf.range(lo - self.base..=m.detect - self.base).map(|s| s.speed).collect();
-        let near = self.settings.rest_speed.max(self.settings.rest_fraction * m.peak);
+        let speed: Vec<f64> = self
+            .buf
+            .range(lo - self.base..=m.detect - self.base)
+            .map(|s| s.speed)
+            .collect();
+        let near = self
+            .settings
+            .rest_speed
+            .max(self.settings.rest_fraction * m.peak);
         lo + speed_onset(&speed, speed.len() - 1, near)
     }
 
@@ -124,9 +144,20 @@ impl Segmenter {
                 return until - nearest(&rt, t0);
             }
         }
-        let from = m.still_since.unwrap_or(until).saturating_sub(on).min(t.len() - 1);
-        let speed: Vec<f64> = self.buf.range(on - self.base..=until - self.base).map(|s| s.speed).collect();
-        let near = self.settings.rest_speed.max(self.settings.rest_fraction * m.peak);
+        let from = m
+            .still_since
+            .unwrap_or(until)
+            .saturating_sub(on)
+            .min(t.len() - 1);
+        let speed: Vec<f64> = self
+            .buf
+            .range(on - self.base..=until - self.base)
+            .map(|s| s.speed)
+            .collect();
+        let near = self
+            .settings
+            .rest_speed
+            .max(self.settings.rest_fraction * m.peak);
         let back = speed_offset(&speed, from.saturating_sub(self.smooth_samples()), near);
         on + back
     }
@@ -192,14 +223,29 @@ impl Segmenter {
         self.phase = Phase::Rest;
     }
 
-    pub(super) fn reject_open(&mut self, m: Motion, until: usize, reason: String, out: &mut Vec<Segment>) {
+    pub(super) fn reject_open(
+        &mut self,
+        m: Motion,
+        until: usize,
+        reason: String,
+        out: &mut Vec<Segment>,
+    ) {
         let on = self.onset(&m, until, None);
         let rest_before = RestPosture {
             mean: m.rest_mean,
             samples: m.rest_samples,
             duration: (self.buf[on - self.base].t - self.floor_t).max(0.0),
         };
-        self.emit(on, until, &m, Verdict::Rejected(reason), Some(rest_before), Vec::new(), None, out);
+        self.emit(
+            on,
+            until,
+            &m,
+            Verdict::Rejected(reason),
+            Some(rest_before),
+            Vec::new(),
+            None,
+            out,
+        );
         self.floor = until;
         self.floor_t = self.buf[until - self.base].t;
         self.phase = Phase::Rest;
@@ -248,7 +294,8 @@ impl Segmenter {
 
 /// Index of the posture nearest to `p` in noise units.
 fn nearest_posture(q: &[[f64; 2]], p: [f64; 2], sigma: [f64; 2]) -> usize {
-    let dist = |x: &[f64; 2]| ((x[0] - p[0]) / sigma[0]).powi(2) + ((x[1] - p[1]) / sigma[1]).powi(2);
+    let dist =
+        |x: &[f64; 2]| ((x[0] - p[0]) / sigma[0]).powi(2) + ((x[1] - p[1]) / sigma[1]).powi(2);
     (0..q.len())
         .min_by(|&a, &b| dist(&q[a]).total_cmp(&dist(&q[b])))
         .unwrap_or(0)

@@ -164,7 +164,10 @@ mod tests {
             sum[0] += est[0] / 0.3 / 8.0;
             sum[1] += est[1] / 8.0;
         }
-        assert!((sum[0] - 1.0).abs() < 0.03 && (sum[1] - 1.0).abs() < 0.03, "{sum:?}");
+        assert!(
+            (sum[0] - 1.0).abs() < 0.03 && (sum[1] - 1.0).abs() < 0.03,
+            "{sum:?}"
+        );
     }
 
     #[test]
@@ -173,7 +176,10 @@ mod tests {
         let clean = rest_noise_deg(&t, &q).expect("valid");
         q[250][0] += 0.5;
         let spiked = rest_noise_deg(&t, &q).expect("valid");
-        assert!((spiked[0] / clean[0] - 1.0).abs() < 0.02, "{clean:?} {spiked:?}");
+        assert!(
+            (spiked[0] / clean[0] - 1.0).abs() < 0.02,
+            "{clean:?} {spiked:?}"
+        );
     }
 
     #[test]
@@ -206,7 +212,10 @@ mod tests {
         let mut e = NoiseEstimator::default();
         let (t, q) = noisy_rest(2 * CAPACITY, [2e-3, 5e-3], 0.0, 4);
         for i in 1..t.len() - 1 {
-            e.push(residual([t[i - 1], t[i], t[i + 1]], [q[i - 1], q[i], q[i + 1]]));
+            e.push(residual(
+                [t[i - 1], t[i], t[i + 1]],
+                [q[i - 1], q[i], q[i + 1]],
+            ));
             if i == MIN_RESIDUALS - 1 {
                 assert!(e.sigma().is_none());
             }

@@ -111,13 +111,16 @@ impl Segmenter {
     /// Noise used by the tests (rad): the measured one floored at `noise_floor_deg`.
     pub(super) fn sigma(&self) -> Option<[f64; 2]> {
         let floor = self.settings.noise_floor_deg.to_radians();
-        self.noise.sigma().map(|s| [s[0].max(floor), s[1].max(floor)])
+        self.noise
+            .sigma()
+            .map(|s| [s[0].max(floor), s[1].max(floor)])
     }
 
     /// Half-width of the smoothing window (s): `speed_window / 2`, widened to hold
     /// `min_window_samples` at the measured sampling interval.
     pub(super) fn half(&self) -> f64 {
-        let by_count = 0.5 * (self.settings.min_window_samples as f64 - 1.0) * self.dt.unwrap_or(0.0);
+        let by_count =
+            0.5 * (self.settings.min_window_samples as f64 - 1.0) * self.dt.unwrap_or(0.0);
         (0.5 * self.settings.speed_window).max(by_count)
     }
 
@@ -188,7 +191,10 @@ impl Segmenter {
         out
     }
 
-    fn check<S: AsRef<str>>(&self, input: &JointInput<'_, S>) -> Result<(Extracted, f64), DropReason> {
+    fn check<S: AsRef<str>>(
+        &self,
+        input: &JointInput<'_, S>,
+    ) -> Result<(Extracted, f64), DropReason> {
         let t = input.t;
         if !t.is_finite() {
             return Err(DropReason::BadTime { t });
@@ -287,7 +293,8 @@ impl Segmenter {
                     // Came to rest and has stayed long enough for the final rest to be
                     // measured (`offset_hold + rest_window`): close.
                     (true, Some(since))
-                        if held(since, t) >= self.settings.offset_hold + self.settings.rest_window =>
+                        if held(since, t)
+                            >= self.settings.offset_hold + self.settings.rest_window =>
                     {
                         self.close(m, g, out);
                         return;
@@ -295,7 +302,9 @@ impl Segmenter {
                     (true, since) => m.still_since = Some(since.unwrap_or(g)),
                     // The rest ends: close on it if it lasted `offset_hold`, else the
                     // movement goes on.
-                    (false, Some(since)) if held(since, self.buf[j - 1].t) >= self.settings.offset_hold => {
+                    (false, Some(since))
+                        if held(since, self.buf[j - 1].t) >= self.settings.offset_hold =>
+                    {
                         self.close(m, g - 1, out);
                         return;
                     }

@@ -54,8 +54,9 @@ pub struct SegmenterSettings {
     pub rest_speed: f64,
     /// See `rest_speed`.
     pub rest_fraction: f64,
-    /// When the measured noise is below this (rad), the data are taken as clean and the
-    /// boundaries are placed on the angles themselves (exact to the sample).
+    /// When 3 standard deviations of the measured noise are below this (rad), the data are
+    /// taken as clean and the boundaries are placed on the angles themselves: the last
+    /// sample at the rest posture and the first at the final one (exact for clean data).
     pub precise_rest_noise: f64,
     /// Floor on the measured noise used in the tests (deg); also the noise of clean data.
     pub noise_floor_deg: f64,
@@ -83,15 +84,15 @@ impl Default for SegmenterSettings {
             speed_window: 0.1,
             min_window_samples: 7,
             onset_sigmas: 6.0,
-            still_sigmas: 3.5,
+            still_sigmas: 3.0,
             settle_window: 0.25,
             rest_window: 0.5,
-            onset_speed: 0.6,
-            offset_speed: 0.3,
+            onset_speed: 2.0,
+            offset_speed: 0.45,
             offset_hold: 0.1,
             rest_speed: 0.03,
             rest_fraction: 0.03,
-            precise_rest_noise: 1e-6,
+            precise_rest_noise: 1e-3,
             noise_floor_deg: 0.01,
             min_rest: 0.1,
             min_duration: 0.2,

@@ -76,10 +76,7 @@ pub(crate) fn line_fit(buf: &VecDeque<Sample>, lo: usize, hi: usize, tj: f64) ->
         [0.0, 0.0]
     };
     Fit {
-        level: [
-            q_mean[0] - slope[0] * t_mean,
-            q_mean[1] - slope[1] * t_mean,
-        ],
+        level: [q_mean[0] - slope[0] * t_mean, q_mean[1] - slope[1] * t_mean],
         slope,
         sxx: stt,
         n: hi - lo + 1,

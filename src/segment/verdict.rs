@@ -140,7 +140,11 @@ mod tests {
         let rest = vec![q; 16];
         let c = pointing_test(&TARGET, &rest, noise, &TOL).expect("samples");
         let want = ((fd(0) * noise[0]).powi(2) + (fd(1) * noise[1]).powi(2)).sqrt() / 4.0;
-        assert!((c.sigma_x - want).abs() < 1e-9 * want, "{} {want}", c.sigma_x);
+        assert!(
+            (c.sigma_x - want).abs() < 1e-9 * want,
+            "{} {want}",
+            c.sigma_x
+        );
         assert!((c.tolerance - (4.0 * c.sigma_x).clamp(0.003, 0.015)).abs() < 1e-15);
         assert_eq!(c.samples, 16);
     }
@@ -165,7 +169,10 @@ mod tests {
         assert!((check.x_end - 0.53).abs() < 1e-12);
         assert!(!check.passed());
         let why = check.failure(TARGET.bar_x).expect("fails");
-        assert!(why.contains("pointing test") && why.contains("0.0200 m from the bar"), "{why}");
+        assert!(
+            why.contains("pointing test") && why.contains("0.0200 m from the bar"),
+            "{why}"
+        );
         let on = [q1, ((0.55 - 0.3 * q1.cos()) / 0.4).acos() - q1];
         let ok = pointing_test(&TARGET, &[on; 10], [1e-3, 1e-3], &TOL).expect("samples");
         assert!(ok.passed() && ok.failure(0.55).is_none());
