@@ -139,7 +139,7 @@ mod tests {
         let mut ti = 3.0;
         for _ in 0..n {
             // Irregular sampling around 100 Hz.
-            ti += 0.01 * (1.0 + 0.3 * (rng.sample(unit) as f64).clamp(-2.0, 2.0));
+            ti += 0.01 * (1.0 + 0.3 * rng.sample::<f64, _>(unit).clamp(-2.0, 2.0));
             t.push(ti);
             q.push([
                 -1.0 + drift * ti + sigma[0] * rng.sample(unit),
