@@ -83,7 +83,54 @@ pub(crate) fn fit_departure(t: &[f64], d: &[f64], smooth: usize) -> Option<f64> 
             (x, cost(x))
         })
         .min_by(|a, b| a.1.total_cmp(&b.1))?;
-    Some(t0)
+    // Movements that leave rest with a finite acceleration (DOC optima: the torque jumps
+    // at the start) rise like `(t - t0)^2`, not like the minimum-jerk cubic. Both shapes
+    // are compared on the early rise (up to [`EARLY`]); the better fit gives the time.
+    let Some(e) = sm.iter().position(|&x| x >= EARLY).filter(|&e| e >= 4) else {
+        return Some(t0);
+    };
+    let (te, de) = (&t[..=e], &d[..=e]);
+    let sse_mj = sse_at(te, de, t0, 2.0 * (t50 - t0));
+    let quad = |x: f64| sse_power(te, de, x, 2.0);
+    let (best_q, _) = (0..e - 1)
+        .map(|i| (i, quad(te[i])))
+        .min_by(|a, b| a.1.total_cmp(&b.1))?;
+    let (lo, hi) = (te[best_q.saturating_sub(1)], te[(best_q + 1).min(e - 2)]);
+    let (tq, sse_q) = (0..=steps)
+        .map(|s| {
+            let x = lo + (hi - lo) * s as f64 / steps as f64;
+            (x, quad(x))
+        })
+        .min_by(|a, b| a.1.total_cmp(&b.1))?;
+    // The quadratic has to be clearly better: by chance it often is, a little, in noise.
+    let n = de.len() as f64;
+    let noise = sse_mj / (n - 2.0).max(1.0);
+    Some(if sse_q < sse_mj - 3.0 * noise { tq } else { t0 })
+}
+
+/// The early rise on which the minimum-jerk and the quadratic departures are compared.
+const EARLY: f64 = 0.2;
+
+/// Sum of squared residuals of `d ~ c + a (t - t0)_+^p` (least squares in `c`, `a`).
+fn sse_power(t: &[f64], d: &[f64], t0: f64, p: f64) -> f64 {
+    let scale = (t[t.len() - 1] - t0).abs().max(1e-9);
+    let n = t.len() as f64;
+    let (mut su, mut suu, mut sd, mut sud, mut sdd) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for (&ti, &di) in t.iter().zip(d) {
+        let u = ((ti - t0) / scale).max(0.0).powf(p);
+        su += u;
+        suu += u * u;
+        sd += di;
+        sud += u * di;
+        sdd += di * di;
+    }
+    let det = n * suu - su * su;
+    if det <= 1e-12 * n * n {
+        return f64::INFINITY;
+    }
+    let a = (n * sud - su * sd) / det;
+    let c = (sd - a * su) / n;
+    (sdd - c * sd - a * sud).max(0.0)
 }
 
 /// Index of the sample nearest to time `x` in increasing `t`.
