@@ -64,7 +64,7 @@ impl SegmentIdentifier for IocIdentifier {
                 &obs,
                 self.bar_x,
                 self.method,
-                None,
+                measured_noise(segment),
                 span,
             )
         }));
@@ -95,4 +95,10 @@ impl SegmentIdentifier for IocIdentifier {
             }
         }
     }
+}
+
+/// The segmenter's noise estimate of `segment` (deg per joint), when it measured one.
+fn measured_noise(segment: &Segment) -> Option<[f64; 2]> {
+    let n = segment.noise_deg;
+    n.iter().all(|v| v.is_finite() && *v > 0.0).then_some(n)
 }
