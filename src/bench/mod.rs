@@ -2,3 +2,4 @@
 //! `benches/`: they compare our solver with an external reference in one run.
 
 pub mod doc;
+pub mod segment;

@@ -26,6 +26,9 @@ pub enum BenchCommand {
     Doc(crate::bench::doc::DocBenchArgs),
     /// RIOC vs bilevel identification on five synthetic movements (P1-P5).
     Ioc(IocBenchArgs),
+    /// The segmenter on the seeded scenario corpus: recall, precision, boundary errors,
+    /// confusion, false detections at rest; exits 1 when a target is missed.
+    Segment(crate::bench::segment::SegmentBenchArgs),
 }
 
 /// Runs one `rioc bench` subcommand.
@@ -33,6 +36,12 @@ pub fn run_command(command: &BenchCommand) -> anyhow::Result<()> {
     match command {
         BenchCommand::Doc(args) => crate::bench::doc::run(args),
         BenchCommand::Ioc(args) => run(args),
+        BenchCommand::Segment(args) => {
+            if !crate::bench::segment::run(args)? {
+                std::process::exit(1);
+            }
+            Ok(())
+        }
     }
 }
 

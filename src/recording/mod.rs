@@ -20,10 +20,13 @@
 //!   [`RecordingError`];
 //! - [`timeline`]: [`build`] and the [`Recording`] it returns;
 //! - [`output`]: `JointState` messages, the rosbag2 MCAP file and the ground truth JSON;
-//! - [`cli`]: `rioc synth-bag`.
+//! - [`cli`]: `rioc synth-bag`;
+//! - [`scenario`]: the seeded corpus of varied sessions `rioc bench segment` scores the
+//!   segmenter on.
 
 pub mod cli;
 pub mod output;
+pub mod scenario;
 pub mod timeline;
 
 pub use output::{Truth, TruthMovement};

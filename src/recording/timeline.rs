@@ -30,6 +30,9 @@ pub enum Motion {
     },
     /// Minimum-jerk joint movement between two postures.
     MinJerk { from: [f64; 2], to: [f64; 2] },
+    /// At rest, but sagging at a constant joint velocity from `from` to `to` (a slow
+    /// postural drift, far below any movement's speed).
+    Drift { from: [f64; 2], to: [f64; 2] },
 }
 
 /// One phase of the recording, `[start, end]` in seconds from the first sample.
@@ -53,6 +56,7 @@ impl Phase {
                 trajectory.dq.last().copied().unwrap_or([f64::NAN; 2]),
             ),
             Motion::MinJerk { to, .. } if at_end => (*to, [0.0; 2]),
+            Motion::Drift { to, .. } if at_end => (*to, [0.0; 2]),
             Motion::Doc { trajectory, .. } => (
                 synth::interpolate(&trajectory.q, trajectory.dt, tau),
                 synth::interpolate(&trajectory.dq, trajectory.dt, tau),
@@ -67,13 +71,22 @@ impl Phase {
                     [0, 1].map(|j| dp * (to[j] - from[j])),
                 )
             }
+            Motion::Drift { from, to } => {
+                let d = self.end - self.start;
+                let s = if d > 0.0 { tau / d } else { 1.0 };
+                let v = if d > 0.0 { 1.0 / d } else { 0.0 };
+                (
+                    [0, 1].map(|j| from[j] + s * (to[j] - from[j])),
+                    [0, 1].map(|j| v * (to[j] - from[j])),
+                )
+            }
         }
     }
 
     /// The movement this phase is, `None` for a rest.
     pub fn kind(&self) -> Option<MovementKind> {
         match self.motion {
-            Motion::Hold(_) => None,
+            Motion::Hold(_) | Motion::Drift { .. } => None,
             Motion::Doc { .. } => Some(MovementKind::Pointing),
             Motion::MinJerk { .. } => Some(MovementKind::Return),
         }
