@@ -57,10 +57,16 @@ impl Phase {
             ),
             Motion::MinJerk { to, .. } if at_end => (*to, [0.0; 2]),
             Motion::Drift { to, .. } if at_end => (*to, [0.0; 2]),
-            Motion::Doc { trajectory, .. } => (
-                synth::interpolate(&trajectory.q, trajectory.dt, tau),
-                synth::interpolate(&trajectory.dq, trajectory.dt, tau),
-            ),
+            Motion::Doc { trajectory, .. } => {
+                // Explicit Euler: q moves by dt dq_i over interval i, so the velocity of the
+                // interpolated angles is dq_i there (piecewise constant).
+                let last = trajectory.dq.len().saturating_sub(2);
+                let i = ((tau / trajectory.dt).floor() as usize).min(last);
+                (
+                    synth::interpolate(&trajectory.q, trajectory.dt, tau),
+                    trajectory.dq.get(i).copied().unwrap_or([f64::NAN; 2]),
+                )
+            }
             Motion::MinJerk { from, to } => {
                 let d = self.end - self.start;
                 let s = tau / d;

@@ -34,6 +34,21 @@ pub struct Session {
     pub rest_s: f64,
 }
 
+impl Session {
+    /// The noise-free angles and velocities at stream time `t` (clamped to the session).
+    pub fn truth_at(&self, t: f64) -> ([f64; 2], [f64; 2]) {
+        let s = t - self.sensor.t0;
+        let k = self
+            .phases
+            .partition_point(|p| p.start <= s)
+            .saturating_sub(1);
+        match self.phases.get(k) {
+            Some(p) => p.state(s),
+            None => ([f64::NAN; 2], [f64::NAN; 2]),
+        }
+    }
+}
+
 /// Draws sessions: the arm, the DOC solver and the ranges.
 #[derive(Debug, Clone)]
 pub struct Generator {
@@ -468,8 +483,9 @@ impl<'a> Lay<'a> {
     }
 
     fn movement(&mut self, kind: LabelKind, m: Made) {
-        let start = self.t;
+        let start = self.t + m.idle[0];
         self.push(m.duration, m.motion);
+        let end = self.t - m.idle[1];
         let end_offset_m = self.reach.offset(m.q_end);
         let [lo, hi] = self.settings.ambiguous_m;
         let ambiguous =
@@ -480,7 +496,7 @@ impl<'a> Lay<'a> {
             source: m.source,
             ambiguous,
             start: self.t0 + start,
-            end: self.t0 + self.t,
+            end: self.t0 + end,
             q_start: m.q_start,
             q_end: m.q_end,
             travel_deg: m.travel.to_degrees(),

@@ -23,6 +23,10 @@ pub struct Made {
     pub peak_speed: f64,
     /// Weights of a DOC-made movement (order of [`crate::arm::CostTerm::ALL`]).
     pub weights: Option<[f64; NUM_COSTS]>,
+    /// Time from the start of the motion to the first change of the angles, and from the
+    /// last change to its end (s): a DOC's explicit-Euler first interval does not move
+    /// (`q_1 = q_0 + dt dq_0`, `dq_0 = 0`), so its true onset is one grid step in.
+    pub idle: [f64; 2],
 }
 
 fn travel(a: [f64; 2], b: [f64; 2]) -> f64 {
@@ -42,6 +46,7 @@ pub fn min_jerk(source: Source, from: [f64; 2], to: [f64; 2], duration: f64) -> 
         travel: travel(from, to),
         peak_speed: 1.875 * norm / duration,
         weights: None,
+        idle: [0.0; 2],
     }
 }
 
@@ -90,7 +95,18 @@ pub fn doc(
         .iter()
         .map(|v| v[0].hypot(v[1]))
         .fold(0.0, f64::max);
+    let q = &trajectory.q;
+    let moves = |i: usize| (0..2).any(|j| (q[i + 1][j] - q[i][j]).abs() > 1e-12);
+    let first = (0..q.len().saturating_sub(1))
+        .find(|&i| moves(i))
+        .unwrap_or(0);
+    let last = (0..q.len().saturating_sub(1))
+        .rev()
+        .find(|&i| moves(i))
+        .map_or(0, |i| q.len() - 2 - i);
+    let idle = [first as f64 * trajectory.dt, last as f64 * trajectory.dt];
     Ok(Made {
+        idle,
         source,
         duration: spec.duration,
         q_start: spec.q_init,

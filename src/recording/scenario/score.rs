@@ -1,12 +1,12 @@
 //! Scoring detections against labels: a detection matches a movement when their time
-//! intervals overlap with an intersection-over-union of at least [`MIN_IOU`] (which makes
+//! intervals overlap with an intersection-over-union above [`MIN_IOU`] (which makes
 //! the match one-to-one), and the tallies of `rioc bench segment`.
 
 use super::label::{Label, LabelKind};
 use serde::Serialize;
 
-/// Smallest intersection-over-union of a detection and the movement it matches. At 0.5 a
-/// detection can match at most one of two disjoint movements, so a detection that merges a
+/// A detection matches a movement when their intersection-over-union exceeds this. Above
+/// 0.5 a detection can match at most one of two disjoint movements, so a detection that merges a
 /// pointing movement with the return after it matches neither, and a movement split in two
 /// matches at most one half.
 pub const MIN_IOU: f64 = 0.5;
@@ -63,14 +63,14 @@ fn iou(a: (f64, f64), b: (f64, f64)) -> f64 {
     }
 }
 
-/// Matches detections to labels: pairs with IoU >= [`MIN_IOU`], best pairs first, each label
+/// Matches detections to labels: pairs with IoU > [`MIN_IOU`], best pairs first, each label
 /// and detection used once.
 pub fn match_session(labels: &[Label], detections: &[Detection]) -> SessionScore {
     let mut pairs = Vec::new();
     for (i, l) in labels.iter().enumerate() {
         for (j, d) in detections.iter().enumerate() {
             let v = iou((l.start, l.end), (d.start, d.end));
-            if v >= MIN_IOU {
+            if v > MIN_IOU {
                 pairs.push((v, i, j));
             }
         }
