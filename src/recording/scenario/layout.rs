@@ -1,53 +1,20 @@
-//! A session as phases: rests (with slow drift), pointing movements, pauses on the bar,
-//! returns and other movements, drawn from one seed; then sampled by the session's sensor.
+//! Drawing a session: postures, movements, pauses and drift from one seed, in the order
+//! a person at the bar makes them.
 
-use super::label::{Label, LabelKind, Source};
+use super::label::{LabelKind, Source};
 use super::movement::{self, Made};
 use super::posture::{Reach, StartWant};
-use super::sensor::{SensorModel, Stream};
+use super::sensor::SensorModel;
+use super::session::{Lay, Rest, Session};
 use super::settings::ScenarioSettings;
 use super::ScenarioError;
 use crate::arm::{ArmConfig, DocSpec};
 use crate::ipm::IpmSettings;
-use crate::recording::timeline::{Motion, Phase};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 
 /// Attempts at drawing one cycle (return, pause, pointing movement) before giving up.
 const ATTEMPTS: usize = 400;
-
-/// One generated session: what happened (phases, labels) and what was recorded (stream).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Session {
-    pub seed: u64,
-    pub sensor: SensorModel,
-    /// Drift speed at rest (deg/min, largest joint); 0 for none.
-    pub drift_deg_per_min: f64,
-    /// Phases from time 0 (add `sensor.t0` for stream time).
-    pub phases: Vec<Phase>,
-    /// Movements in time order, times in stream time.
-    pub labels: Vec<Label>,
-    pub stream: Stream,
-    /// Length of the session (s).
-    pub duration: f64,
-    /// Time at rest, all rests and pauses together (s).
-    pub rest_s: f64,
-}
-
-impl Session {
-    /// The noise-free angles and velocities at stream time `t` (clamped to the session).
-    pub fn truth_at(&self, t: f64) -> ([f64; 2], [f64; 2]) {
-        let s = t - self.sensor.t0;
-        let k = self
-            .phases
-            .partition_point(|p| p.start <= s)
-            .saturating_sub(1);
-        match self.phases.get(k) {
-            Some(p) => p.state(s),
-            None => ([f64::NAN; 2], [f64::NAN; 2]),
-        }
-    }
-}
 
 /// Draws sessions: the arm, the DOC solver and the ranges.
 #[derive(Debug, Clone)]
@@ -61,9 +28,9 @@ pub struct Generator {
 /// One cycle of a session before it is laid out.
 struct Cycle {
     ret: Option<Made>,
-    /// Rest after the return (or the first rest), `(duration, from, to)` with drift.
-    rest: (f64, [f64; 2], [f64; 2]),
-    other: Option<(Made, (f64, [f64; 2], [f64; 2]))>,
+    /// Rest after the return (or the first rest), with its drift.
+    rest: Rest,
+    other: Option<(Made, Rest)>,
     pointing: Made,
 }
 
@@ -261,7 +228,11 @@ impl Generator {
                 first_rest
             };
             let rested = self.drift(rng, start, rest_s, drift);
-            let rest = (rest_s, start, rested);
+            let rest = Rest {
+                duration: rest_s,
+                from: start,
+                to: rested,
+            };
             let (other, from) = if with_other {
                 let far = StartWant::Far {
                     distance: s.far_start_m,
@@ -280,7 +251,17 @@ impl Generator {
                 };
                 let pause = self.pause(rng);
                 let p_rested = self.drift(rng, p, pause, drift);
-                (Some((m, (pause, p, p_rested))), p_rested)
+                (
+                    Some((
+                        m,
+                        Rest {
+                            duration: pause,
+                            from: p,
+                            to: p_rested,
+                        },
+                    )),
+                    p_rested,
+                )
             } else {
                 (None, rested)
             };
@@ -366,7 +347,11 @@ impl Generator {
             let end = c.pointing.q_end;
             lay.movement(LabelKind::Pointing, c.pointing);
             let pause = self.pause(&mut rng);
-            lay.rest((pause, end, end));
+            lay.rest(Rest {
+                duration: pause,
+                from: end,
+                to: end,
+            });
             cur = Some(end);
         }
         let end = cur.unwrap_or([0.0; 2]);
@@ -375,7 +360,11 @@ impl Generator {
         lay.movement(LabelKind::Return, ret);
         let rest = rng.random_range(1.0..3.0);
         let rested = self.drift(&mut rng, home, rest, drift);
-        lay.rest((rest, home, rested));
+        lay.rest(Rest {
+            duration: rest,
+            from: home,
+            to: rested,
+        });
         lay.finish(seed, sensor, drift_deg_per_min, &mut rng)
     }
 
@@ -427,104 +416,13 @@ impl Generator {
             let (sn, c) = phi.sin_cos();
             let k = rate * d / c.abs().max(sn.abs());
             let next = [q[0] + k * c, q[1] + k * sn];
-            lay.rest((d, q, next));
+            lay.rest(Rest {
+                duration: d,
+                from: q,
+                to: next,
+            });
             q = next;
         }
         lay.finish(seed, sensor, drift_deg_per_min, &mut rng)
-    }
-}
-
-/// Lays phases end to end and labels the movements.
-struct Lay<'a> {
-    reach: &'a Reach,
-    settings: &'a ScenarioSettings,
-    t0: f64,
-    t: f64,
-    phases: Vec<Phase>,
-    labels: Vec<Label>,
-    rest_s: f64,
-    last_rest: f64,
-}
-
-impl<'a> Lay<'a> {
-    fn new(reach: &'a Reach, settings: &'a ScenarioSettings, t0: f64) -> Self {
-        Self {
-            reach,
-            settings,
-            t0,
-            t: 0.0,
-            phases: Vec::new(),
-            labels: Vec::new(),
-            rest_s: 0.0,
-            last_rest: 0.0,
-        }
-    }
-
-    fn push(&mut self, duration: f64, motion: Motion) {
-        // Whole nanoseconds, so that sums of durations do not accumulate rounding.
-        let end = ((self.t + duration) * 1e9).round() / 1e9;
-        self.phases.push(Phase {
-            start: self.t,
-            end,
-            motion,
-        });
-        self.t = end;
-    }
-
-    fn rest(&mut self, (duration, from, to): (f64, [f64; 2], [f64; 2])) {
-        let motion = if from == to {
-            Motion::Hold(from)
-        } else {
-            Motion::Drift { from, to }
-        };
-        self.push(duration, motion);
-        self.rest_s += duration;
-        self.last_rest += duration;
-    }
-
-    fn movement(&mut self, kind: LabelKind, m: Made) {
-        let start = self.t + m.idle[0];
-        self.push(m.duration, m.motion);
-        let end = self.t - m.idle[1];
-        let end_offset_m = self.reach.offset(m.q_end);
-        let [lo, hi] = self.settings.ambiguous_m;
-        let ambiguous =
-            kind != LabelKind::Pointing && end_offset_m.abs() >= lo && end_offset_m.abs() < hi;
-        self.labels.push(Label {
-            id: self.labels.len(),
-            kind,
-            source: m.source,
-            ambiguous,
-            start: self.t0 + start,
-            end: self.t0 + end,
-            q_start: m.q_start,
-            q_end: m.q_end,
-            travel_deg: m.travel.to_degrees(),
-            peak_speed: m.peak_speed,
-            start_offset_m: self.reach.offset(m.q_start),
-            end_offset_m,
-            rest_before: self.last_rest,
-        });
-        self.last_rest = 0.0;
-    }
-
-    fn finish(
-        self,
-        seed: u64,
-        sensor: SensorModel,
-        drift_deg_per_min: f64,
-        rng: &mut StdRng,
-    ) -> Result<Session, ScenarioError> {
-        let stream = sensor.sample(&self.phases, self.t, rng)?;
-        Ok(Session {
-            seed,
-            sensor,
-            drift_deg_per_min,
-            phases: self.phases,
-            labels: self.labels,
-            stream,
-            duration: self.t,
-            rest_s: self.rest_s,
-        })
     }
 }

@@ -13,7 +13,8 @@
 //!   beyond the bar, far from it or 1-3 cm from it;
 //! - [`movement`]: how a movement is made: the DOC of our arm, the DOC of another person's
 //!   arm (other masses, centres of mass and inertias), or a joint-space minimum-jerk profile;
-//! - [`layout`]: the session as phases (rests with slow drift, movements, pauses);
+//! - [`layout`]: drawing a session (postures, movements, pauses, drift) from its seed;
+//! - `session`: the [`Session`], its phases laid end to end and its labels;
 //! - [`sensor`]: what the recording tool makes of it (rate, timestamp jitter, dropped
 //!   samples, noise, reported velocities or none, joint order, extra joints);
 //! - [`label`]: the truth of every movement (pointing / return / other, ambiguous endings,
@@ -29,12 +30,14 @@ pub mod movement;
 pub mod posture;
 pub mod score;
 pub mod sensor;
+mod session;
 mod settings;
 
 pub use label::{Label, LabelKind, Source};
-pub use layout::{generate, rest_session, Generator, Session};
+pub use layout::{generate, rest_session, Generator};
 pub use score::{match_session, Detection, Outcome, SessionScore, Tally};
 pub use sensor::{SensorModel, Stream};
+pub use session::Session;
 pub use settings::{ScenarioClass, ScenarioSettings};
 
 use crate::ioc::synth::SynthError;
