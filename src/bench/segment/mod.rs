@@ -107,6 +107,8 @@ pub struct RestResult {
     pub detections: u64,
     pub accepted: u64,
     pub per_hour: f64,
+    /// Detections per rate of the rest sessions (Hz -> count).
+    pub by_rate: BTreeMap<String, u64>,
 }
 
 /// One target and whether it is met.
@@ -344,18 +346,21 @@ fn rest_part(
     let total = args.rest_hours * 3600.0;
     let pieces = (total / PIECE_S).ceil() as usize;
     let (mut detections, mut accepted, mut seconds) = (0u64, 0u64, 0.0);
+    let mut by_rate = BTreeMap::new();
     for k in 0..pieces {
         if tty {
             eprint!("\rrest {}/{}        ", k + 1, pieces);
         }
         let duration = PIECE_S.min(total - k as f64 * PIECE_S);
-        let mut sensor = SensorModel::plain(RATES[k % RATES.len()], 1.0, false);
+        let rate = RATES[k % RATES.len()];
+        let mut sensor = SensorModel::plain(rate, 1.0, false);
         sensor.jitter = 0.3;
         sensor.drop_fraction = 0.03;
         let seed = args.seed.wrapping_mul(7_919).wrapping_add(k as u64);
         let session = generator.rest_session(seed, duration, sensor, 2.0)?;
         let (found, _) = detect(segmenter, target, &session)?;
         detections += found.len() as u64;
+        *by_rate.entry(format!("{rate} Hz")).or_insert(0) += found.len() as u64;
         accepted += found.iter().filter(|d| d.pointing).count() as u64;
         seconds += session.duration;
     }
@@ -369,6 +374,7 @@ fn rest_part(
         } else {
             0.0
         },
+        by_rate,
     })
 }
 

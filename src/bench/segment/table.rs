@@ -135,8 +135,18 @@ pub fn table(b: &SegmentBench) -> String {
     }
     s.push_str(&format!(
         "\nrest: {:.2} h at 1 deg noise, 2 deg/min drift, 30-500 Hz: {} detections ({} accepted), \
-         {:.2} per hour\n\ntargets:\n",
+         {:.2} per hour\n",
         b.rest.hours, b.rest.detections, b.rest.accepted, b.rest.per_hour
+    ));
+    let rates: Vec<String> = b
+        .rest
+        .by_rate
+        .iter()
+        .map(|(r, n)| format!("{r}: {n}"))
+        .collect();
+    s.push_str(&format!(
+        "  detections by rate: {}\n\ntargets:\n",
+        rates.join(", ")
     ));
     for t in &b.targets {
         s.push_str(&format!(
