@@ -174,6 +174,27 @@ impl ArmDoc {
         }
     }
 
+    /// Replaces the start posture `q_init` (the right-hand side of the constraint
+    /// `q_0 = q_init`), e.g. when it is estimated with the weights. It must be finite and
+    /// strictly inside the joint limits, as [`ArmDoc::new`] requires.
+    pub fn set_q_init(&mut self, q_init: [f64; 2]) -> Result<(), DocError> {
+        let lim = &self.config.limits;
+        for (joint, &value) in q_init.iter().enumerate() {
+            finite(&format!("q_init[{joint}]"), value)?;
+            let (min, max) = (lim.q_min[joint], lim.q_max[joint]);
+            if !(value > min && value < max) {
+                return Err(DocError::QInitOutsideLimits {
+                    joint,
+                    value,
+                    min,
+                    max,
+                });
+            }
+        }
+        self.spec.q_init = q_init;
+        Ok(())
+    }
+
     pub fn weights(&self) -> [f64; NUM_COSTS] {
         self.spec.weights
     }

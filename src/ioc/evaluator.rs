@@ -8,7 +8,7 @@
 //! solve, so both methods are charged the same way.
 
 use super::inverse_kkt::observed_trajectory;
-use super::sensitivity::{RiemannianJacobian, Sensitivity};
+use super::sensitivity::{RiemannianJacobian, Sensitivity, StartJacobian};
 use super::{
     resample, weights_from_gamma, IocError, IocSettings, Observation, Reconstruction, NUM_GAMMA,
 };
@@ -193,6 +193,27 @@ impl DocEvaluator {
                 [x[p] - qo[0], x[p + 1] - qo[1]]
             })
             .collect()
+    }
+
+    /// Moves the start posture (the right-hand side of `q_0 = q_init`) for the next solves;
+    /// the last solution stays the warm start. Errors when outside the joint limits.
+    pub fn set_q_init(&mut self, q_init: [f64; 2]) -> Result<(), IocError> {
+        self.doc.set_q_init(q_init)?;
+        Ok(())
+    }
+
+    /// The current start posture of the DOC (the first observed sample unless moved).
+    pub fn q_init(&self) -> [f64; 2] {
+        self.doc.spec().q_init
+    }
+
+    /// `dx/dgamma` and `dx/dq_init` at the last solution, from one KKT factorisation.
+    /// The last solution must be one for the current `q_init`.
+    pub fn jacobian_with_start(&mut self) -> Result<(RiemannianJacobian, StartJacobian), IocError> {
+        match &self.last {
+            Some((_, sol, _)) => self.sensitivity.jacobian_with_start(&self.doc, sol),
+            None => Err(IocError::Sensitivity("no DOC solution yet".into())),
+        }
     }
 
     /// The Riemannian Jacobian at the last solution.

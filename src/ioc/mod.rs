@@ -27,6 +27,7 @@ pub mod csv;
 pub mod evaluator;
 pub mod inverse_kkt;
 pub mod null_space;
+pub mod pool;
 pub mod resample;
 pub mod rioc;
 pub mod sensitivity;
@@ -37,7 +38,7 @@ pub mod uncertainty;
 pub use evaluator::DocEvaluator;
 pub use null_space::{null_space_jacobian, NullSpaceJacobian};
 pub use resample::resample;
-pub use sensitivity::{RiemannianJacobian, Sensitivity};
+pub use sensitivity::{RiemannianJacobian, Sensitivity, StartJacobian};
 
 use crate::arm::{ArmConfig, CostTerm, DocError, NUM_COSTS};
 use crate::ipm::{IpmError, IpmSettings, SolveStatus};

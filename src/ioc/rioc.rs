@@ -19,7 +19,7 @@
 
 use super::evaluator::DocEvaluator;
 use super::inverse_kkt;
-use super::simplex::minimize_on_simplex;
+use super::simplex::minimize_model_on_simplex;
 use super::{IocSettings, OuterResult, NUM_GAMMA};
 use crate::arm::NUM_COSTS;
 use crate::ipm::Solution;
@@ -290,23 +290,11 @@ impl NormalEquations {
     fn step(&self, gamma: &[f64; NUM_GAMMA], damping: f64) -> StepProposal {
         // A tiny floor keeps the undamped model strictly convex on the simplex.
         let damping = damping.max(1e-14);
-        // In w = (gamma', 1 - sum gamma'): 1/2 w^T Q w + c^T w with Q = 2 E^T H E,
-        // c = 2 E^T (A^T r - H gamma), H = A^T A + damping D, E = [I_6 0].
         let mut h = self.ata;
         for (i, row) in h.iter_mut().enumerate() {
             row[i] += damping * self.scale[i];
         }
-        let mut q = [[0.0; NUM_COSTS]; NUM_COSTS];
-        let mut c = [0.0; NUM_COSTS];
-        for i in 0..NUM_GAMMA {
-            let mut hg = 0.0;
-            for j in 0..NUM_GAMMA {
-                q[i][j] = 2.0 * h[i][j];
-                hg += h[i][j] * gamma[j];
-            }
-            c[i] = 2.0 * (self.atr[i] - hg);
-        }
-        let (w, _) = minimize_on_simplex(&q, &c);
+        let w = minimize_model_on_simplex(&h, &self.atr, gamma);
         let d: [f64; NUM_GAMMA] = std::array::from_fn(|k| w[k] - gamma[k]);
         let mut quad = 0.0;
         let mut lin = 0.0;
@@ -316,6 +304,6 @@ impl NormalEquations {
                 quad += d[i] * self.ata[i][j] * d[j];
             }
         }
-        (std::array::from_fn(|k| w[k]), d, -(2.0 * lin + quad))
+        (w, d, -(2.0 * lin + quad))
     }
 }

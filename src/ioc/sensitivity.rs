@@ -15,6 +15,10 @@
 //!   [ J           0   ] [ dlambda/dgamma ] = [   0    ]      J_w = [grad C_1/s_1 ... grad C_7/s_7]
 //! ```
 //!
+//! The start posture enters only through the constraint `q_0 - q_init = 0`, so
+//! `dx/dq_init` solves the same K with right-hand sides `[0; e_j]` in the rows of that
+//! constraint ([`Sensitivity::jacobian_with_start`], two more columns of one solve).
+//!
 //! [`Sensitivity`] solves it with the same sparse KKT back end as the IPM (fast path);
 //! [`super::null_space`] evaluates the paper's dense formula as a cross-check.
 
@@ -49,6 +53,16 @@ pub struct RiemannianJacobian {
     /// Largest relative residual `|b - K y|_inf / |b|_inf` over the six columns after
     /// iterative refinement.
     pub residual: f64,
+}
+
+/// `dx/dq_init` at one DOC solution (the sensitivity to the start posture).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StartJacobian {
+    /// `n x 2`, column-major: `dx[j * n + i] = d x_i / d q_init_j`.
+    pub dx: Vec<f64>,
+    /// Its joint-angle rows, node-major like [`RiemannianJacobian::dq`]; the node-0 rows
+    /// are the identity (`q_0 = q_init`).
+    pub dq: Vec<[f64; 2]>,
 }
 
 /// A KKT matrix with a fixed pattern and its factorisation, solved with refinement.
@@ -215,6 +229,28 @@ impl Sensitivity {
         doc: &ArmDoc,
         sol: &Solution,
     ) -> Result<RiemannianJacobian, IocError> {
+        Ok(self.solve_columns(doc, sol, false)?.0)
+    }
+
+    /// `dx/dgamma` and `dx/dq_init` at `sol` from one factorisation: the two extra
+    /// right-hand sides are those of the constraint `q_0 - q_init = 0` differentiated
+    /// along `q_init` (`J dx = e_j` in the constraint rows 0 and 1, zero gradient part).
+    pub fn jacobian_with_start(
+        &mut self,
+        doc: &ArmDoc,
+        sol: &Solution,
+    ) -> Result<(RiemannianJacobian, StartJacobian), IocError> {
+        let (jac, start) = self.solve_columns(doc, sol, true)?;
+        let start = start.ok_or_else(|| IocError::Sensitivity("no q_init columns".into()))?;
+        Ok((jac, start))
+    }
+
+    fn solve_columns(
+        &mut self,
+        doc: &ArmDoc,
+        sol: &Solution,
+        with_start: bool,
+    ) -> Result<(RiemannianJacobian, Option<StartJacobian>), IocError> {
         let n = doc.num_variables();
         let dim = self.sys.kkt.dim();
         check_lengths(doc, sol)?;
@@ -230,28 +266,47 @@ impl Sensitivity {
             &mut self.sys.diag,
         );
         let (inertia, regularization) = self.factor_regularized()?;
+        let nrhs = NUM_GAMMA + if with_start { 2 } else { 0 };
         self.rhs.clear();
-        self.rhs.resize(dim * NUM_GAMMA, 0.0);
+        self.rhs.resize(dim * nrhs, 0.0);
         cost_gradient_columns(doc, x, &self.scales, &mut self.rhs, dim, -1.0);
+        if with_start {
+            // Rows 0 and 1 of c are q_0 - q_init (see the layout): d c / d q_init = -I.
+            for j in 0..2 {
+                self.rhs[(NUM_GAMMA + j) * dim + n + j] = 1.0;
+            }
+        }
         let mut rhs = std::mem::take(&mut self.rhs);
-        let residual = self.sys.solve_refined(&mut rhs, NUM_GAMMA);
+        let residual = self.sys.solve_refined(&mut rhs, nrhs);
         self.rhs = rhs;
         let residual = residual?;
         let mut dx = vec![0.0; n * NUM_GAMMA];
         for k in 0..NUM_GAMMA {
             dx[k * n..(k + 1) * n].copy_from_slice(&self.rhs[k * dim..k * dim + n]);
         }
+        let start = with_start.then(|| {
+            let mut sdx = vec![0.0; n * 2];
+            for j in 0..2 {
+                let c = NUM_GAMMA + j;
+                sdx[j * n..(j + 1) * n].copy_from_slice(&self.rhs[c * dim..c * dim + n]);
+            }
+            let dq = self.q_pos.iter().map(|&p| [sdx[p], sdx[n + p]]).collect();
+            StartJacobian { dx: sdx, dq }
+        });
         let dq = rows_of(&dx, n, &self.q_pos);
         let second_order =
             regularization == 0.0 && inertia.positive == n && inertia.negative == self.sys.kkt.m;
-        Ok(RiemannianJacobian {
-            dx,
-            dq,
-            inertia,
-            second_order,
-            regularization,
-            residual,
-        })
+        Ok((
+            RiemannianJacobian {
+                dx,
+                dq,
+                inertia,
+                second_order,
+                regularization,
+                residual,
+            },
+            start,
+        ))
     }
 
     /// Factors with only the tiny `delta_c`; on a zero pivot (a nearly singular reduced

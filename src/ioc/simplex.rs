@@ -60,6 +60,31 @@ pub fn minimize_on_simplex(q: &[[f64; D]; D], c: &[f64; D]) -> ([f64; D], f64) {
     (best, best_val)
 }
 
+/// The point `gamma + d` minimising the quadratic model `2 g^T d + d^T H d` of a
+/// least-squares step (`H = A^T A` plus damping, `g = A^T r`) over the feasible set
+/// `gamma + d >= 0, sum <= 1`, i.e. with `w = (gamma + d, 1 - sum)` on the simplex. `H` must
+/// be symmetric positive semi-definite. Shared by the one-movement and the pooled RIOC.
+pub fn minimize_model_on_simplex(
+    h: &[[f64; D - 1]; D - 1],
+    g: &[f64; D - 1],
+    gamma: &[f64; D - 1],
+) -> [f64; D - 1] {
+    // In w: 1/2 w^T Q w + c^T w with Q = 2 E^T H E, c = 2 E^T (g - H gamma), E = [I_6 0]:
+    // equal to the model up to a constant.
+    let mut q = [[0.0; D]; D];
+    let mut c = [0.0; D];
+    for i in 0..D - 1 {
+        let mut hg = 0.0;
+        for j in 0..D - 1 {
+            q[i][j] = 2.0 * h[i][j];
+            hg += h[i][j] * gamma[j];
+        }
+        c[i] = 2.0 * (g[i] - hg);
+    }
+    let (w, _) = minimize_on_simplex(&q, &c);
+    std::array::from_fn(|k| w[k])
+}
+
 /// Solves `[Q_SS -1; 1^T 0] [w; nu] = [-c_S; 1]` by Gaussian elimination with partial
 /// pivoting; `None` when (numerically) singular.
 fn face_minimizer(q: &[[f64; D]; D], c: &[f64; D], idx: &[usize]) -> Option<Vec<f64>> {

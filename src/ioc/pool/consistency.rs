@@ -1,0 +1,103 @@
+//! Is a new movement explained by the pooled weights? An F test of the increase of its
+//! residual at the pooled weights over its own best fit.
+//!
+//! With the movement's own fit `gamma_m` (its start posture fitted too, same q_0 model),
+//! its information `A_m` (start posture profiled out), its residual variance
+//! `s_m^2 = RSS_m / (n_m - 8)` and the pooled estimate `gamma_p` of the *other* movements
+//! with covariance `C_p`, the Gauss-Newton model gives the increase of the movement's
+//! residual at `gamma_p` as `d^T A_m d`, `d = gamma_p - gamma_m`. Under the null (same
+//! weights) `d ~ N(0, sigma^2 A_m^-1 + C_p)`, so
+//!
+//! ```text
+//!   F = u^T (s_m^2 I + A^{1/2} C_p A^{1/2})^{-1} u / r,   u = A_m^{1/2} d,   r = rank A_m
+//!   F ~ F(r, n_m - 8)                                   (r = 6 normally)
+//! ```
+//!
+//! which is `d^T A_m d / (r s_m^2)`, the residual increase over its own variance, when the
+//! pooled estimate is exact (`C_p = 0`). Scaling by the movement's *own* residual
+//! variance means model error common to all movements (which inflates every `s_m^2`) does
+//! not flag every movement. Directions the movement does not identify (tiny eigenvalues
+//! of `A_m`) carry no weight. When the own fit is clipped by the simplex the statistic is
+//! smaller than in the unconstrained model (the projection is non-expansive in the
+//! `A_m` metric), so the test stays conservative.
+
+use super::super::NUM_GAMMA;
+use super::covariance::eigen;
+use super::fdist::f_survival;
+use super::fit::PooledFit;
+use nalgebra::{Matrix6, Vector6};
+use serde::{Deserialize, Serialize};
+
+const G: usize = NUM_GAMMA;
+
+/// Outcome of the consistency test of one movement.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Consistency {
+    /// The F statistic.
+    pub statistic: f64,
+    /// Numerator degrees of freedom (rank of the movement's information, 6 normally).
+    pub dof_numerator: usize,
+    /// Denominator degrees of freedom `n_m - p_m` (rows minus 6 weights and 2 angles).
+    pub dof_denominator: usize,
+    /// `P(F > statistic)`.
+    pub p_value: f64,
+    /// `p_value >= significance`.
+    pub consistent: bool,
+}
+
+/// The test of the movement fitted alone (`own`, a one-movement [`PooledFit`]) against
+/// the pooled `reference` gamma with covariance `reference_cov`, at `significance`.
+pub fn consistency_test(
+    own: &PooledFit,
+    reference: &[f64; G],
+    reference_cov: &[[f64; G]; G],
+    significance: f64,
+) -> Consistency {
+    let dof2 = own.rows.saturating_sub(own.parameters);
+    let nan = |r| Consistency {
+        statistic: f64::NAN,
+        dof_numerator: r,
+        dof_denominator: dof2,
+        p_value: f64::NAN,
+        // Untestable is not evidence of a change.
+        consistent: true,
+    };
+    let s2 = own.residual_variance;
+    let Some((vals, vecs)) = eigen(&own.information) else {
+        return nan(0);
+    };
+    if !(s2.is_finite()
+        && s2 > 0.0
+        && dof2 > 0
+        && reference_cov.iter().flatten().all(|v| v.is_finite()))
+    {
+        return nan(0);
+    }
+    let smax = vals.iter().copied().fold(0.0f64, f64::max).sqrt();
+    let cutoff = smax * own.rows.max(G) as f64 * f64::EPSILON;
+    let rank = vals.iter().filter(|v| v.sqrt() > cutoff).count();
+    if rank == 0 {
+        return nan(0);
+    }
+    let root =
+        vecs * Matrix6::from_diagonal(&Vector6::from_fn(|k, _| vals[k].sqrt())) * vecs.transpose();
+    let c = Matrix6::from_fn(|i, j| reference_cov[i][j]);
+    let b = Matrix6::identity() * s2 + root * c * root;
+    let b = 0.5 * (b + b.transpose());
+    let d = Vector6::from_fn(|k, _| reference[k] - own.gamma[k]);
+    let u = root * d;
+    let Some(chol) = b.cholesky() else {
+        return nan(rank);
+    };
+    let t = u.dot(&chol.solve(&u));
+    let statistic = t / rank as f64;
+    let p_value = f_survival(statistic, rank as f64, dof2 as f64);
+    Consistency {
+        statistic,
+        dof_numerator: rank,
+        dof_denominator: dof2,
+        p_value,
+        // NaN (untestable) counts as consistent.
+        consistent: p_value.is_nan() || p_value >= significance,
+    }
+}

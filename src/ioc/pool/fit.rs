@@ -1,0 +1,407 @@
+//! Pooled RIOC: one weight vector for several movements, each with its own start posture.
+//!
+//! ```text
+//!   min_{gamma, q0_1..q0_M}  sum_m [ sum_i |q_m,i(gamma, q0_m) - q_obs,m,i|^2 + n_m |q0_m - qbar_m|^2 ]
+//!   s.t.  gamma >= 0,  sum gamma <= 1
+//! ```
+//!
+//! Each movement has its own DOC (start posture, duration, bar, N) on its own
+//! [`DocEvaluator`](super::super::DocEvaluator); the stacked Jacobian is made of each
+//! movement's Riemannian Jacobian `dq/dgamma` and its start sensitivity `dq/dq_init`
+//! from one KKT solve. Projected Levenberg-Marquardt as the one-movement RIOC
+//! ([`super::super::rioc`]): the step is the exact minimiser of the damped model with
+//! gamma on the simplex ([`super::normal`]), accepted on a positive fraction of the
+//! predicted decrease, Nielsen's damping rule. Status: `converged` only when the
+//! Gauss-Newton step is below `step_tol` or predicts a decrease below
+//! `reduction_tol * F`; a run of rejected steps is `stalled`; a budget is `max_iterations`.
+//! With one movement (M = 1) this is per-movement identification with the same q_0 model.
+
+use super::super::{weights_from_gamma, IocSettings, NUM_GAMMA};
+use super::covariance::{pooled_uncertainty, PooledUncertainty};
+use super::movement::PoolMember;
+use super::normal::{gamma_information, MovementBlock, StackedModel};
+use crate::arm::NUM_COSTS;
+use crate::ipm::Solution;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// Consecutive rejected trial steps after which the loop stops (`stalled`).
+const MAX_REJECTIONS: usize = 12;
+/// A step is accepted when actual/predicted decrease exceeds this.
+const ACCEPT_RATIO: f64 = 1e-4;
+
+/// Outcome of a pooled fit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PoolStatus {
+    Converged,
+    Stalled,
+    MaxIterations,
+    Failed,
+}
+
+/// The pooled estimate and everything reported with it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PooledFit {
+    pub gamma: [f64; NUM_GAMMA],
+    /// `(gamma, 1 - sum gamma)`, clamped at 0.
+    pub weights: [f64; NUM_COSTS],
+    /// Fitted start posture of each movement (order of the members).
+    pub q0: Vec<[f64; 2]>,
+    /// The objective (data and prior terms), rad^2.
+    pub objective: f64,
+    pub status: PoolStatus,
+    pub reason: String,
+    pub iterations: usize,
+    pub doc_solves: u32,
+    /// Information on gamma with the start postures profiled out (6x6).
+    pub information: [[f64; NUM_GAMMA]; NUM_GAMMA],
+    pub uncertainty: PooledUncertainty,
+    /// Residual rows `n` and parameters `p = 6 + 2M`.
+    pub rows: usize,
+    pub parameters: usize,
+    /// `RSS / (n - p)` (rad^2).
+    pub residual_variance: f64,
+    /// Per movement: data and prior sum of squares, and RMSE of the data rows (deg).
+    pub movement_ss: Vec<f64>,
+    pub rmse_deg: Vec<f64>,
+}
+
+/// One start's state at its best point.
+struct Point {
+    gamma: [f64; NUM_GAMMA],
+    q0: Vec<[f64; 2]>,
+    f: f64,
+    solutions: Vec<Solution>,
+    blocks: Vec<MovementBlock>,
+}
+
+/// Solves every movement's DOC at `(gamma, q0_m)`; the objective and the solutions.
+fn evaluate(
+    members: &mut [PoolMember],
+    gamma: &[f64; NUM_GAMMA],
+    q0: &[[f64; 2]],
+) -> Result<(f64, Vec<Solution>), String> {
+    let mut f = 0.0;
+    let mut sols = Vec::with_capacity(members.len());
+    for (m, q) in members.iter_mut().zip(q0) {
+        let id = m.movement.id;
+        m.evaluator
+            .set_q_init(*q)
+            .map_err(|e| format!("movement {id}: {e}"))?;
+        let sol = m
+            .evaluator
+            .solve(gamma)
+            .map_err(|e| format!("movement {id}: {e}"))?
+            .clone();
+        f += m.evaluator.last_objective();
+        if let Some(p) = &m.movement.prior {
+            f += p.penalty(q);
+        }
+        sols.push(sol);
+    }
+    Ok((f, sols))
+}
+
+/// The blocks at the evaluators' last solutions (which must be at `q0`).
+fn linearize(members: &mut [PoolMember], q0: &[[f64; 2]]) -> Result<Vec<MovementBlock>, String> {
+    members
+        .iter_mut()
+        .zip(q0)
+        .map(|(m, q)| {
+            let id = m.movement.id;
+            let (jac, start) = m
+                .evaluator
+                .jacobian_with_start()
+                .map_err(|e| format!("movement {id}: no Jacobian: {e}"))?;
+            let x = &m
+                .evaluator
+                .last()
+                .ok_or_else(|| format!("movement {id}: no DOC solution"))?
+                .1
+                .x;
+            let r = m.evaluator.residuals_of(x);
+            Ok(MovementBlock::new(
+                &r,
+                &jac,
+                &start,
+                m.movement.prior.as_ref(),
+                q,
+            ))
+        })
+        .collect()
+}
+
+fn doc_solves(members: &[PoolMember]) -> u32 {
+    members.iter().map(|m| m.evaluator.doc_solves()).sum()
+}
+
+/// Budgets of one fit (all starts).
+struct Budget {
+    started: Instant,
+    solves_at_start: u32,
+    max_solves: usize,
+    max_time: f64,
+}
+
+impl Budget {
+    fn exhausted(&self, members: &[PoolMember]) -> Option<String> {
+        let used = doc_solves(members) - self.solves_at_start;
+        if used as usize >= self.max_solves {
+            Some(format!("DOC-solve budget ({}) used", self.max_solves))
+        } else if self.started.elapsed().as_secs_f64() > self.max_time {
+            Some(format!("wall-time budget ({} s) used", self.max_time))
+        } else {
+            None
+        }
+    }
+}
+
+/// Fits one gamma and every member's q0 from each start (`(gamma, label)`), keeping the
+/// best. Members' `q0` are the starting postures and receive the fitted ones; each
+/// evaluator's last solution is left at the estimate. `noise_variance` (rad^2, measured,
+/// e.g. from the rests) floors the covariance scale. Budgets: `settings.max_iterations`
+/// per start, `settings.max_doc_solves` per movement and `settings.max_wall_time_s` over
+/// the fit.
+pub fn fit_pooled(
+    members: &mut [PoolMember],
+    settings: &IocSettings,
+    starts: &[([f64; NUM_GAMMA], String)],
+    noise_variance: Option<f64>,
+) -> PooledFit {
+    let budget = Budget {
+        started: Instant::now(),
+        solves_at_start: doc_solves(members),
+        max_solves: settings.max_doc_solves.saturating_mul(members.len().max(1)),
+        max_time: settings.max_wall_time_s,
+    };
+    let q_start: Vec<[f64; 2]> = members.iter().map(|m| m.q0).collect();
+    let mut best: Option<(Point, PoolStatus, String)> = None;
+    let mut notes = Vec::new();
+    let mut iterations = 0;
+    for (k, (start, label)) in starts.iter().enumerate() {
+        if let Some(why) = budget.exhausted(members) {
+            notes.push(format!("{label} skipped: {why}"));
+            continue;
+        }
+        if k > 0 {
+            // A later start must not inherit the DOC branch found by the previous one.
+            members.iter_mut().for_each(|m| m.evaluator.forget_last());
+        }
+        match from_start(members, settings, start, &q_start, &budget) {
+            Ok((point, status, reason, its)) => {
+                iterations += its;
+                let better = best.as_ref().is_none_or(|(b, _, _)| point.f < b.f);
+                let text = format!("{label}: {reason} after {its} iteration(s)");
+                if better {
+                    best = Some((point, status, text));
+                } else {
+                    notes.push(text);
+                }
+            }
+            Err(e) => notes.push(format!("{label}: {e}")),
+        }
+    }
+    let Some((point, status, reason)) = best else {
+        return failed(
+            members,
+            format!("no start gave a solution: {}", notes.join("; ")),
+        );
+    };
+    for ((m, q), sol) in members.iter_mut().zip(&point.q0).zip(&point.solutions) {
+        m.q0 = *q;
+        // Both hold: q is inside the limits (it was solved at) and sol is its solution.
+        let _ = m.evaluator.set_q_init(*q);
+        m.evaluator.set_last(point.gamma, sol.clone());
+    }
+    let mut reason = format!("best of {} start(s): {reason}", starts.len());
+    for n in notes {
+        reason.push_str("; ");
+        reason.push_str(&n);
+    }
+    summarize(members, point, status, reason, iterations, noise_variance)
+}
+
+fn failed(members: &[PoolMember], reason: String) -> PooledFit {
+    let gamma = [1.0 / NUM_COSTS as f64; NUM_GAMMA];
+    PooledFit {
+        gamma,
+        weights: weights_from_gamma(&gamma),
+        q0: members.iter().map(|m| m.q0).collect(),
+        objective: f64::INFINITY,
+        status: PoolStatus::Failed,
+        reason,
+        iterations: 0,
+        doc_solves: doc_solves(members),
+        information: [[f64::NAN; NUM_GAMMA]; NUM_GAMMA],
+        uncertainty: pooled_uncertainty(&[[f64::NAN; NUM_GAMMA]; NUM_GAMMA], f64::NAN, 0),
+        rows: 0,
+        parameters: NUM_GAMMA + 2 * members.len(),
+        residual_variance: f64::NAN,
+        movement_ss: vec![f64::NAN; members.len()],
+        rmse_deg: vec![f64::NAN; members.len()],
+    }
+}
+
+fn summarize(
+    members: &[PoolMember],
+    point: Point,
+    status: PoolStatus,
+    reason: String,
+    iterations: usize,
+    noise_variance: Option<f64>,
+) -> PooledFit {
+    let rows: usize = point.blocks.iter().map(|b| b.rows).sum();
+    let parameters = NUM_GAMMA + 2 * members.len();
+    let rss: f64 = point.blocks.iter().map(MovementBlock::ss).sum();
+    let residual_variance = if rows > parameters {
+        rss / (rows - parameters) as f64
+    } else {
+        f64::NAN
+    };
+    let sigma2 = match noise_variance {
+        Some(v) if v.is_finite() => v.max(residual_variance),
+        _ => residual_variance,
+    };
+    let (information, reason) = match gamma_information(&point.blocks) {
+        Some(i) => (i, reason),
+        None => (
+            [[f64::NAN; NUM_GAMMA]; NUM_GAMMA],
+            format!("{reason}; no uncertainty: singular start-posture block"),
+        ),
+    };
+    let uncertainty = pooled_uncertainty(&information, sigma2, rows);
+    PooledFit {
+        gamma: point.gamma,
+        weights: weights_from_gamma(&point.gamma).map(|v| v.max(0.0)),
+        objective: point.f,
+        status,
+        reason,
+        iterations,
+        doc_solves: doc_solves(members),
+        information,
+        uncertainty,
+        rows,
+        parameters,
+        residual_variance,
+        movement_ss: point.blocks.iter().map(MovementBlock::ss).collect(),
+        rmse_deg: point
+            .blocks
+            .iter()
+            .map(|b| (b.data_ss / b.data_rows.max(1) as f64).sqrt().to_degrees())
+            .collect(),
+        q0: point.q0,
+    }
+}
+
+type StartResult = Result<(Point, PoolStatus, String, usize), String>;
+
+fn from_start(
+    members: &mut [PoolMember],
+    settings: &IocSettings,
+    start: &[f64; NUM_GAMMA],
+    q_start: &[[f64; 2]],
+    budget: &Budget,
+) -> StartResult {
+    let (f, solutions) =
+        evaluate(members, start, q_start).map_err(|e| format!("DOC failed at the start: {e}"))?;
+    let blocks = linearize(members, q_start)?;
+    let mut p = Point {
+        gamma: *start,
+        q0: q_start.to_vec(),
+        f,
+        solutions,
+        blocks,
+    };
+    let mut damping = settings.initial_damping;
+    let mut nu = 2.0;
+    let mut rejections = 0;
+    let mut its = 0;
+    let (status, reason) = loop {
+        if its >= settings.max_iterations {
+            break (
+                PoolStatus::MaxIterations,
+                format!("iteration budget ({}) used", settings.max_iterations),
+            );
+        }
+        if let Some(why) = budget.exhausted(members) {
+            break (PoolStatus::MaxIterations, why);
+        }
+        let model = StackedModel::new(&p.blocks);
+        let Some(gn) = model.step(&p.gamma, 0.0) else {
+            break (PoolStatus::Failed, "singular start-posture block".into());
+        };
+        let step_len =
+            gn.d.iter()
+                .chain(gn.e.iter().flatten())
+                .fold(0.0f64, |a, v| a.max(v.abs()));
+        if step_len <= settings.step_tol {
+            break (
+                PoolStatus::Converged,
+                format!("Gauss-Newton step {step_len:.1e} <= step_tol"),
+            );
+        }
+        if gn.predicted <= settings.reduction_tol * p.f {
+            break (
+                PoolStatus::Converged,
+                format!(
+                    "predicted decrease {:.1e} <= reduction_tol * F",
+                    gn.predicted
+                ),
+            );
+        }
+        if rejections >= MAX_REJECTIONS {
+            break (
+                PoolStatus::Stalled,
+                format!(
+                    "{rejections} rejected steps in a row (predicted {:.1e}, F {:.3e})",
+                    gn.predicted, p.f
+                ),
+            );
+        }
+        its += 1;
+        let Some(trial) = model.step(&p.gamma, damping) else {
+            break (PoolStatus::Failed, "singular start-posture block".into());
+        };
+        let q_trial: Vec<[f64; 2]> =
+            p.q0.iter()
+                .zip(&trial.e)
+                .map(|(q, e)| [q[0] + e[0], q[1] + e[1]])
+                .collect();
+        let accepted = if trial.predicted > 0.0 {
+            match evaluate(members, &trial.gamma, &q_trial) {
+                Ok((f_new, sols)) => {
+                    let rho = (p.f - f_new) / trial.predicted;
+                    (rho > ACCEPT_RATIO).then_some((f_new, sols, rho))
+                }
+                Err(_) => None,
+            }
+        } else {
+            None
+        };
+        match accepted {
+            Some((f_new, sols, rho)) => {
+                let blocks = match linearize(members, &q_trial) {
+                    Ok(b) => b,
+                    Err(e) => break (PoolStatus::Failed, e),
+                };
+                p = Point {
+                    gamma: trial.gamma,
+                    q0: q_trial,
+                    f: f_new,
+                    solutions: sols,
+                    blocks,
+                };
+                damping *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
+                nu = 2.0;
+                rejections = 0;
+            }
+            None => {
+                damping *= nu;
+                nu *= 2.0;
+                rejections += 1;
+            }
+        }
+    };
+    Ok((p, status, reason, its))
+}
