@@ -228,3 +228,92 @@ fn jacobian_with_active_torque_bounds() {
         },
     );
 }
+
+/// dx/dq_init from the two extra columns of the same KKT solve against central
+/// differences of DOCs re-solved at moved start postures; the gamma columns of the combined
+/// solve equal the plain Jacobian.
+fn check_start(cfg: &ArmConfig, case: &Case) {
+    let spec = DocSpec {
+        q_init: case.q_init,
+        bar_x: case.bar_x,
+        duration: case.duration,
+        nodes: case.nodes,
+        weights: weights_from_gamma(&case.gamma),
+        final_rest: true,
+    };
+    let mut doc = ArmDoc::new(cfg, &spec).expect("valid DOC");
+    let n = doc.num_variables();
+    let settings = tight();
+    let mut ws = Workspace::new(&doc, &settings).expect("workspace");
+    let sol = ws.solve(&doc, None);
+    assert!(solved(&sol), "DOC not solved: {:?}", sol.status);
+    let mut sens = Sensitivity::new(&doc, cfg, settings.kkt_backend).expect("sensitivity");
+    let plain = sens.jacobian(&doc, &sol).expect("Jacobian");
+    let (jac, start) = sens.jacobian_with_start(&doc, &sol).expect("Jacobian with start");
+    assert!(jac.residual < 1e-12, "refinement residual {}", jac.residual);
+    assert!(rel(&jac.dx, &plain.dx) < 1e-12);
+    let h = 1e-5;
+    let mut fd = vec![0.0; 2 * n];
+    for j in 0..2 {
+        let mut x = [vec![], vec![]];
+        for (s, sign) in [1.0, -1.0].iter().enumerate() {
+            let mut q = case.q_init;
+            q[j] += sign * h;
+            doc.set_q_init(q).expect("inside the limits");
+            let p = ws.solve(&doc, Some(&warm(&sol, 1e-9)));
+            assert!(solved(&p), "perturbed DOC ({j}, {sign}) not solved");
+            x[s] = p.x;
+        }
+        for i in 0..n {
+            fd[j * n + i] = (x[0][i] - x[1][i]) / (2.0 * h);
+        }
+    }
+    doc.set_q_init(case.q_init).expect("inside the limits");
+    let worst = (0..2)
+        .map(|j| rel(&start.dx[j * n..(j + 1) * n], &fd[j * n..(j + 1) * n]))
+        .fold(0.0, f64::max);
+    println!("q_init {:?} N {}: |dx/dq_init - fd| {worst:.2e}", case.q_init, case.nodes);
+    assert!(worst < 1e-8, "dx/dq_init vs finite differences: {worst:e}");
+    // Node 0 follows q_init exactly; the rows are those of dx.
+    assert!((start.dq[0][0] - 1.0).abs() < 1e-12 && start.dq[0][1].abs() < 1e-12);
+    assert!((start.dq[1][1] - 1.0).abs() < 1e-12 && start.dq[1][0].abs() < 1e-12);
+    assert_eq!(start.dq[4][1], start.dx[n + doc.q_index(2)]);
+    assert!(doc.set_q_init([f64::NAN, 0.0]).is_err());
+    assert!(doc.set_q_init([100.0, 0.0]).is_err());
+}
+
+#[test]
+fn start_posture_sensitivity_matches_finite_differences() {
+    let mut cfg = config();
+    for case in [
+        Case {
+            q_init: [-1.4, 0.2],
+            bar_x: 0.55,
+            duration: 1.0,
+            nodes: 50,
+            gamma: [0.1, 0.15, 0.2, 0.1, 0.15, 0.1],
+        },
+        Case {
+            q_init: [-0.5, 1.6],
+            bar_x: 0.6,
+            duration: 1.2,
+            nodes: 30,
+            gamma: [0.2, 0.05, 0.3, 0.15, 0.05, 0.05],
+        },
+    ] {
+        check_start(&cfg, &case);
+    }
+    // With an active torque bound (enters through the barrier diagonal).
+    cfg.limits.tau_min[0] = -4.5;
+    cfg.limits.tau_max[0] = 4.5;
+    check_start(
+        &cfg,
+        &Case {
+            q_init: [-1.2, 0.6],
+            bar_x: 0.5,
+            duration: 1.0,
+            nodes: 30,
+            gamma: [0.0863, 0.0769, 0.1054, 0.2502, 0.0432, 0.0506],
+        },
+    );
+}

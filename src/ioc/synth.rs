@@ -174,6 +174,36 @@ pub fn observation(
     Ok(Observation { t: m.t, q })
 }
 
+/// A movement with the rest before its onset (as the segmenter sees it): `rest` holds the
+/// noisy samples of the start posture during `rest_s` seconds before onset, `movement`
+/// the noisy observation of the movement itself (times from 0 at onset).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RestedObservation {
+    pub rest: Vec<[f64; 2]>,
+    pub movement: Observation,
+}
+
+/// [`observation`] preceded by `round(rest_s * rate_hz)` rest samples at `spec.q_init`
+/// with the same noise (seeded independently of the movement's).
+pub fn rested_observation(
+    cfg: &ArmConfig,
+    spec: &DocSpec,
+    ipm: &IpmSettings,
+    rate_hz: f64,
+    noise_std_rad: f64,
+    rest_s: f64,
+    seed: u64,
+) -> Result<RestedObservation, SynthError> {
+    if !(rest_s.is_finite() && rest_s >= 0.0) {
+        return Err(SynthError::BadDuration(rest_s));
+    }
+    let movement = observation(cfg, spec, ipm, rate_hz, noise_std_rad, seed)?;
+    let n = (rest_s * rate_hz).round() as usize;
+    let mut rest = vec![spec.q_init; n];
+    add_noise(&mut rest, noise_std_rad, seed ^ 0x5eed_0f_4e57)?;
+    Ok(RestedObservation { rest, movement })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
