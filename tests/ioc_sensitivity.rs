@@ -249,7 +249,9 @@ fn check_start(cfg: &ArmConfig, case: &Case) {
     assert!(solved(&sol), "DOC not solved: {:?}", sol.status);
     let mut sens = Sensitivity::new(&doc, cfg, settings.kkt_backend).expect("sensitivity");
     let plain = sens.jacobian(&doc, &sol).expect("Jacobian");
-    let (jac, start) = sens.jacobian_with_start(&doc, &sol).expect("Jacobian with start");
+    let (jac, start) = sens
+        .jacobian_with_start(&doc, &sol)
+        .expect("Jacobian with start");
     assert!(jac.residual < 1e-12, "refinement residual {}", jac.residual);
     assert!(rel(&jac.dx, &plain.dx) < 1e-12);
     let h = 1e-5;
@@ -272,7 +274,10 @@ fn check_start(cfg: &ArmConfig, case: &Case) {
     let worst = (0..2)
         .map(|j| rel(&start.dx[j * n..(j + 1) * n], &fd[j * n..(j + 1) * n]))
         .fold(0.0, f64::max);
-    println!("q_init {:?} N {}: |dx/dq_init - fd| {worst:.2e}", case.q_init, case.nodes);
+    println!(
+        "q_init {:?} N {}: |dx/dq_init - fd| {worst:.2e}",
+        case.q_init, case.nodes
+    );
     assert!(worst < 1e-8, "dx/dq_init vs finite differences: {worst:e}");
     // Node 0 follows q_init exactly; the rows are those of dx.
     assert!((start.dq[0][0] - 1.0).abs() < 1e-12 && start.dq[0][1].abs() < 1e-12);

@@ -2,3 +2,5 @@
 //! `benches/`: they compare our solver with an external reference in one run.
 
 pub mod doc;
+pub mod pool;
+pub mod session;

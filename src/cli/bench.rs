@@ -26,6 +26,8 @@ pub enum BenchCommand {
     Doc(crate::bench::doc::DocBenchArgs),
     /// RIOC vs bilevel identification on five synthetic movements (P1-P5).
     Ioc(IocBenchArgs),
+    /// The person's pooled estimate on synthetic sessions (accuracy, coverage, change).
+    Pool(crate::bench::pool::PoolBenchArgs),
 }
 
 /// Runs one `rioc bench` subcommand.
@@ -33,6 +35,7 @@ pub fn run_command(command: &BenchCommand) -> anyhow::Result<()> {
     match command {
         BenchCommand::Doc(args) => crate::bench::doc::run(args),
         BenchCommand::Ioc(args) => run(args),
+        BenchCommand::Pool(args) => crate::bench::pool::run(args),
     }
 }
 

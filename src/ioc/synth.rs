@@ -204,6 +204,27 @@ pub fn rested_observation(
     Ok(RestedObservation { rest, movement })
 }
 
+/// Random weights on the simplex with every weight `>= min` (uniform on that sub-simplex:
+/// `min + (1 - 7 min) * Dirichlet(1, ..., 1)`); `min` must be in `[0, 1/7)`.
+pub fn random_weights<R: rand::Rng>(rng: &mut R, min: f64) -> [f64; crate::arm::NUM_COSTS] {
+    use rand::RngExt;
+    let k = crate::arm::NUM_COSTS;
+    let e: Vec<f64> = (0..k).map(|_| -(1.0 - rng.random::<f64>()).ln()).collect();
+    let s: f64 = e.iter().sum();
+    std::array::from_fn(|i| min + (1.0 - k as f64 * min) * e[i] / s)
+}
+
+/// A random start posture of a pointing movement to a bar in front of the body: shoulder
+/// in [-1.5, 0.6] rad (arm hanging to raised), elbow in [0.2, 2.2] rad, the range of
+/// the `bench ioc` postures P1-P5.
+pub fn random_posture<R: rand::Rng>(rng: &mut R) -> [f64; 2] {
+    use rand::RngExt;
+    [
+        -1.5 + 2.1 * rng.random::<f64>(),
+        0.2 + 2.0 * rng.random::<f64>(),
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -262,6 +262,21 @@ impl SubjectEstimator {
         if own.status == PoolStatus::Failed {
             return self.exclude(id, format!("own fit failed: {}", own.reason));
         }
+        let mut u = self.pool_fitted(member, &own, own_solves, noise);
+        u.own_weights = own.weights.to_vec();
+        u
+    }
+
+    /// The rest of [`Self::apply_movement`] once the movement is fitted alone.
+    fn pool_fitted(
+        &mut self,
+        member: PoolMember,
+        own: &PooledFit,
+        own_solves: u32,
+        noise: Option<f64>,
+    ) -> SubjectUpdate {
+        let id = member.movement.id;
+        let own = own.clone();
         let Some(reference) = self.state.estimate.clone() else {
             // The first movement of an estimate: its own fit is the estimate.
             self.state.consistency.push(untested(id));

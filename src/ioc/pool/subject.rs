@@ -50,6 +50,9 @@ pub struct SubjectUpdate {
     pub last_consistency: Option<ConsistencyRecord>,
     /// Every test of this estimate, in segment order.
     pub consistency: Vec<ConsistencyRecord>,
+    /// The triggering movement's weights fitted alone (same q_0 model; empty when it was
+    /// not fitted), as per-movement identification would report them.
+    pub own_weights: Vec<f64>,
     /// RMSE (deg) at the pooled estimate of each used movement.
     pub rmse_deg: BTreeMap<u32, f64>,
     /// Fitted start posture (rad) of each used movement.
@@ -106,6 +109,7 @@ impl SubjectUpdate {
             condition: None,
             last_segment_id,
             last_consistency: None,
+            own_weights: Vec::new(),
             consistency: Vec::new(),
             rmse_deg: BTreeMap::new(),
             q0: BTreeMap::new(),
