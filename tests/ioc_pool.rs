@@ -35,11 +35,13 @@ fn members(
     count: usize,
     seed: u64,
 ) -> (Vec<PoolMember>, Vec<[f64; 2]>) {
+    // 0.9 s over 30 intervals: every node is a 100 Hz sample.
+    let duration = (noise == 0.0).then_some(0.9);
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let mut out = Vec::new();
     let mut truth = Vec::new();
     for id in 0..count {
-        let s = session::movement(cfg, settings, weights, noise, id as u32, &mut rng)
+        let s = session::movement_of(cfg, settings, weights, noise, id as u32, duration, &mut rng)
             .expect("synthetic movement");
         truth.push(s.q_init);
         out.push(PoolMember::new(cfg, settings, s.movement).expect("member"));
@@ -127,7 +129,9 @@ fn stacked_jacobian_and_gradient_match_finite_differences() {
             } else {
                 vec![0.0; fd.len()]
             };
-            let scale = an.iter().chain(&fd).fold(1e-12f64, |a, v| a.max(v.abs()));
+            // Relative to the column's size; the other movement's q0 columns are zero, so
+            // their finite differences are compared with an absolute 1e-2 * 1e-6.
+            let scale = an.iter().chain(&fd).fold(1e-2f64, |a, v| a.max(v.abs()));
             let err = an
                 .iter()
                 .zip(&fd)

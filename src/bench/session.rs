@@ -33,6 +33,22 @@ pub fn movement<R: rand::Rng>(
     id: u32,
     rng: &mut R,
 ) -> anyhow::Result<SessionMovement> {
+    movement_of(cfg, ioc, weights, noise_rad, id, None, rng)
+}
+
+/// [`movement`] with a fixed `duration` (s) when given. With a duration that is a
+/// multiple of `ioc.nodes / RATE_HZ` every grid node is a sample, so a noise-free movement
+/// is reproduced exactly by its DOC (otherwise resampling between samples that straddle a
+/// node of the piecewise-linear Euler movement adds a tiny interpolation error).
+pub fn movement_of<R: rand::Rng>(
+    cfg: &ArmConfig,
+    ioc: &IocSettings,
+    weights: &[f64; NUM_COSTS],
+    noise_rad: f64,
+    id: u32,
+    duration: Option<f64>,
+    rng: &mut R,
+) -> anyhow::Result<SessionMovement> {
     let model = ArmModel::new(&cfg.arm);
     let mut last_error = None;
     for _ in 0..20 {
@@ -43,7 +59,7 @@ pub fn movement<R: rand::Rng>(
         let spec = DocSpec {
             q_init,
             bar_x: BAR_X,
-            duration: 0.8 + 0.5 * rng.random::<f64>(),
+            duration: duration.unwrap_or_else(|| 0.8 + 0.5 * rng.random::<f64>()),
             nodes: ioc.nodes,
             weights: *weights,
             final_rest: true,

@@ -14,7 +14,12 @@
 //! ```
 //!
 //! which is `d^T A_m d / (r s_m^2)`, the residual increase over its own variance, when the
-//! pooled estimate is exact (`C_p = 0`). Scaling by the movement's *own* residual
+//! pooled estimate is exact (`C_p = 0`). The increase itself is taken from the DOC, not
+//! from the model: `Delta = RSS_m(gamma_p, q0 profiled) - RSS_m(own)` (when available), and
+//! the statistic is `F = Delta kappa / (r s_m^2)` with `kappa = s_m^2 F_lin r / d^T A_m d`
+//! the share of the linear increase not explained by the reference's own uncertainty. So
+//! a movement whose own fit is a poor local optimum, or whose residual surface is flatter
+//! than its quadratic model, is not flagged for an increase it does not have. Scaling by the movement's *own* residual
 //! variance means model error common to all movements (which inflates every `s_m^2`) does
 //! not flag every movement. Directions the movement does not identify (tiny eigenvalues
 //! of `A_m`) carry no weight. When the own fit is clipped by the simplex the statistic is
@@ -47,10 +52,14 @@ pub struct Consistency {
 
 /// The test of the movement fitted alone (`own`, a one-movement [`PooledFit`]) against
 /// the pooled `reference` gamma with covariance `reference_cov`, at `significance`.
+///
+/// `rss_at_reference` is the movement's objective at the reference weights with its start
+/// posture profiled ([`super::fit::profile_start`]); `None` uses the linear model.
 pub fn consistency_test(
     own: &PooledFit,
     reference: &[f64; G],
     reference_cov: &[[f64; G]; G],
+    rss_at_reference: Option<f64>,
     significance: f64,
 ) -> Consistency {
     let dof2 = own.rows.saturating_sub(own.parameters);
@@ -90,6 +99,14 @@ pub fn consistency_test(
         return nan(rank);
     };
     let t = u.dot(&chol.solve(&u));
+    let linear = u.dot(&u);
+    let t = match rss_at_reference {
+        Some(rss) if rss.is_finite() && linear > 0.0 => {
+            let increase = (rss - own.objective).max(0.0);
+            increase / s2 * (t * s2 / linear)
+        }
+        _ => t,
+    };
     let statistic = t / rank as f64;
     let p_value = f_survival(statistic, rank as f64, dof2 as f64);
     Consistency {

@@ -12,7 +12,7 @@
 
 use super::super::{inverse_kkt, IocSettings, NUM_GAMMA};
 use super::consistency::consistency_test;
-use super::fit::{fit_pooled, PoolStatus, PooledFit};
+use super::fit::{fit_pooled, profile_start, PoolStatus, PooledFit};
 use super::movement::{PoolMember, PoolMovement};
 use super::settings::{ChangePolicy, PoolSettings};
 use super::state::{EstimateCore, EstimatorState, WindowEntry};
@@ -200,13 +200,17 @@ impl SubjectEstimator {
         self.update_from_state(id, None, 0)
     }
 
-    /// The measured noise variance (rad^2): the setting, else the rests' pooled spread.
+    /// The measured noise variance of a grid angle (rad^2): the setting's (or else the
+    /// rests' pooled) per-sample variance times the movements' mean interpolation factor.
     fn noise_variance(&self, extra: Option<&PoolMember>) -> Option<f64> {
+        let all: Vec<&PoolMember> = self.members.iter().chain(extra).collect();
+        let factor =
+            all.iter().map(|m| m.movement.noise_factor).sum::<f64>() / all.len().max(1) as f64;
         if let Some(s) = self.settings.noise_std_deg {
-            return Some(s.to_radians().powi(2));
+            return Some(s.to_radians().powi(2) * factor);
         }
         let (mut ss, mut dof) = (0.0, 0usize);
-        for m in self.members.iter().chain(extra) {
+        for m in &all {
             if let Some(p) = &m.movement.prior {
                 if let Some(v) = p.variance {
                     let d = 2 * (p.count - 1);
@@ -215,7 +219,7 @@ impl SubjectEstimator {
                 }
             }
         }
-        (dof > 0).then(|| ss / dof as f64)
+        (dof > 0).then(|| factor * ss / dof as f64)
     }
 
     fn own_starts(&self, member: &mut PoolMember) -> Starts {
@@ -282,10 +286,13 @@ impl SubjectEstimator {
             self.state.consistency.push(untested(id));
             return self.adopt(member, own, None, own_solves);
         };
+        let mut member = member;
+        let rss_ref = profile_start(&mut member, &reference.gamma).ok();
         let c = consistency_test(
             &own,
             &reference.gamma,
             &reference.gamma_covariance,
+            rss_ref,
             self.settings.significance,
         );
         let record = ConsistencyRecord {

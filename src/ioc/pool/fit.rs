@@ -405,3 +405,37 @@ fn from_start(
     };
     Ok((p, status, reason, its))
 }
+
+/// The objective of one movement at a fixed `gamma` with its start posture profiled out
+/// (Gauss-Newton in `q0` from `member.q0`, at most 6 steps, each one DOC solve): the
+/// residual sum of squares (data and prior) used by the consistency test. `member.q0` is
+/// left unchanged.
+pub fn profile_start(member: &mut PoolMember, gamma: &[f64; NUM_GAMMA]) -> Result<f64, String> {
+    let mut q = member.q0;
+    let mut best = f64::INFINITY;
+    for _ in 0..6 {
+        let (f, _) = evaluate(std::slice::from_mut(member), gamma, &[q])?;
+        if f > best {
+            break;
+        }
+        best = f;
+        let b = linearize(std::slice::from_mut(member), &[q])?.remove(0);
+        let det = b.qq[0][0] * b.qq[1][1] - b.qq[0][1] * b.qq[1][0];
+        if !(det.is_finite() && det > 0.0) {
+            break;
+        }
+        let e = [
+            -(b.qq[1][1] * b.rq[0] - b.qq[0][1] * b.rq[1]) / det,
+            -(-b.qq[1][0] * b.rq[0] + b.qq[0][0] * b.rq[1]) / det,
+        ];
+        if e[0].abs().max(e[1].abs()) < 1e-10 {
+            break;
+        }
+        q = [q[0] + e[0], q[1] + e[1]];
+    }
+    if best.is_finite() {
+        Ok(best)
+    } else {
+        Err("no DOC solution at the reference weights".into())
+    }
+}

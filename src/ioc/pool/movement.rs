@@ -77,6 +77,36 @@ pub struct PoolMovement {
     pub bar_x: f64,
     /// The rest before onset; without it `q_0` is fitted from the movement alone.
     pub prior: Option<RestPrior>,
+    /// Mean variance of a grid angle relative to a sample's: resampling interpolates
+    /// between two samples with weights `1 - s, s`, so a node's noise variance is
+    /// `((1 - s)^2 + s^2) sigma^2`. Maps the rests' per-sample noise to the grid.
+    #[serde(default = "unit")]
+    pub noise_factor: f64,
+}
+
+fn unit() -> f64 {
+    1.0
+}
+
+/// The mean of `(1 - s)^2 + s^2` over the grid nodes of [`resample`] (same bracketing).
+fn interpolation_noise_factor(t: &[f64], nodes: usize) -> f64 {
+    let (t0, last) = (t[0], t.len() - 1);
+    let tf = t[last] - t0;
+    let mut k = 0;
+    let mut sum = 0.0;
+    for i in 0..=nodes {
+        if i == 0 || i == nodes {
+            sum += 1.0;
+            continue;
+        }
+        let ti = t0 + tf * i as f64 / nodes as f64;
+        while k + 1 < last && t[k + 1] <= ti {
+            k += 1;
+        }
+        let s = ((ti - t[k]) / (t[k + 1] - t[k])).clamp(0.0, 1.0);
+        sum += (1.0 - s).powi(2) + s * s;
+    }
+    sum / (nodes + 1) as f64
 }
 
 impl PoolMovement {
@@ -96,6 +126,7 @@ impl PoolMovement {
             duration,
             bar_x,
             prior,
+            noise_factor: interpolation_noise_factor(&obs.t, nodes),
         })
     }
 
