@@ -200,7 +200,7 @@ pub fn rested_observation(
     let movement = observation(cfg, spec, ipm, rate_hz, noise_std_rad, seed)?;
     let n = (rest_s * rate_hz).round() as usize;
     let mut rest = vec![spec.q_init; n];
-    add_noise(&mut rest, noise_std_rad, seed ^ 0x5eed_0f_4e57)?;
+    add_noise(&mut rest, noise_std_rad, seed ^ 0x005e_ed0f_4e57)?;
     Ok(RestedObservation { rest, movement })
 }
 

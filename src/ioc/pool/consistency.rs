@@ -118,3 +118,95 @@ pub fn consistency_test(
         consistent: p_value.is_nan() || p_value >= significance,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::covariance::pooled_uncertainty;
+    use super::super::fit::PoolStatus;
+    use super::*;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+
+    /// In the linear-Gaussian model (no simplex, residual increase from the model) the
+    /// statistic is exactly F(6, n - 8) distributed, also with an uncertain reference.
+    #[test]
+    fn statistic_is_f_distributed_in_the_linear_model() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(42);
+        let normal = Normal::new(0.0, 1.0).expect("normal");
+        let (rows, dof) = (102usize, 94usize);
+        // An ill-conditioned information matrix A = X^T X (column scales 1e-2..1).
+        let x: Vec<[f64; G]> = (0..rows)
+            .map(|_| std::array::from_fn(|k| normal.sample(&mut rng) * 10f64.powf(-0.4 * k as f64)))
+            .collect();
+        let mut a = [[0.0; G]; G];
+        for r in &x {
+            for i in 0..G {
+                for j in 0..G {
+                    a[i][j] += r[i] * r[j];
+                }
+            }
+        }
+        let sigma = 0.01;
+        let (vals, vecs) = eigen(&a).expect("eigen");
+        // own error ~ N(0, sigma^2 A^-1), reference error ~ N(0, C), C = 0.3 sigma^2 A^-1
+        // plus an isotropic part.
+        let draw = |rng: &mut rand::rngs::StdRng, scale: f64| -> [f64; G] {
+            let z: [f64; G] = std::array::from_fn(|_| normal.sample(rng));
+            std::array::from_fn(|i| {
+                (0..G)
+                    .map(|l| vecs[(i, l)] * z[l] * scale / vals[l].sqrt())
+                    .sum::<f64>()
+            })
+        };
+        let mut c = [[0.0; G]; G];
+        for i in 0..G {
+            for j in 0..G {
+                c[i][j] = (0..G)
+                    .map(|l| vecs[(i, l)] * vecs[(j, l)] * 0.3 * sigma * sigma / vals[l])
+                    .sum::<f64>();
+            }
+            c[i][i] += 1e-6;
+        }
+        let truth = [0.1; G];
+        let trials = 2000;
+        let mut rejected = 0;
+        for _ in 0..trials {
+            let e = draw(&mut rng, sigma);
+            let s2 = sigma
+                * sigma
+                * (0..dof)
+                    .map(|_| normal.sample(&mut rng).powi(2))
+                    .sum::<f64>()
+                / dof as f64;
+            // Reference: truth + N(0, C) (isotropic part drawn separately).
+            let p = draw(&mut rng, sigma * 0.3f64.sqrt());
+            let reference: [f64; G] =
+                std::array::from_fn(|i| truth[i] + p[i] + 1e-3 * normal.sample(&mut rng));
+            let own = PooledFit {
+                gamma: std::array::from_fn(|i| truth[i] + e[i]),
+                weights: [0.0; 7],
+                q0: vec![[0.0; 2]],
+                objective: s2 * dof as f64,
+                status: PoolStatus::Converged,
+                reason: String::new(),
+                iterations: 0,
+                doc_solves: 0,
+                information: a,
+                uncertainty: pooled_uncertainty(&a, s2, rows),
+                rows,
+                parameters: 8,
+                residual_variance: s2,
+                movement_ss: vec![],
+                rmse_deg: vec![],
+            };
+            let t = consistency_test(&own, &reference, &c, None, 0.05);
+            assert_eq!((t.dof_numerator, t.dof_denominator), (6, dof));
+            rejected += usize::from(!t.consistent);
+        }
+        // Binomial(2000, 0.05): mean 100, sd 9.7; +-4 sd.
+        assert!(
+            (61..=139).contains(&rejected),
+            "{rejected} of {trials} rejected at 5 %"
+        );
+    }
+}
