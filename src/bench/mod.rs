@@ -3,3 +3,5 @@
 
 pub mod doc;
 pub mod segment;
+pub mod pool;
+pub mod session;

@@ -29,6 +29,8 @@ pub enum BenchCommand {
     /// The segmenter on the seeded scenario corpus: recall, precision, boundary errors,
     /// confusion, false detections at rest; exits 1 when a target is missed.
     Segment(crate::bench::segment::SegmentBenchArgs),
+    /// The person's pooled estimate on synthetic sessions (accuracy, coverage, change).
+    Pool(crate::bench::pool::PoolBenchArgs),
 }
 
 /// Runs one `rioc bench` subcommand.
@@ -42,6 +44,7 @@ pub fn run_command(command: &BenchCommand) -> anyhow::Result<()> {
             }
             Ok(())
         }
+        BenchCommand::Pool(args) => crate::bench::pool::run(args),
     }
 }
 

@@ -186,6 +186,57 @@ pub fn observation(
     Ok(Observation { t: m.t, q })
 }
 
+/// A movement with the rest before its onset (as the segmenter sees it): `rest` holds the
+/// noisy samples of the start posture during `rest_s` seconds before onset, `movement`
+/// the noisy observation of the movement itself (times from 0 at onset).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RestedObservation {
+    pub rest: Vec<[f64; 2]>,
+    pub movement: Observation,
+}
+
+/// [`observation`] preceded by `round(rest_s * rate_hz)` rest samples at `spec.q_init`
+/// with the same noise (seeded independently of the movement's).
+pub fn rested_observation(
+    cfg: &ArmConfig,
+    spec: &DocSpec,
+    ipm: &IpmSettings,
+    rate_hz: f64,
+    noise_std_rad: f64,
+    rest_s: f64,
+    seed: u64,
+) -> Result<RestedObservation, SynthError> {
+    if !(rest_s.is_finite() && rest_s >= 0.0) {
+        return Err(SynthError::BadDuration(rest_s));
+    }
+    let movement = observation(cfg, spec, ipm, rate_hz, noise_std_rad, seed)?;
+    let n = (rest_s * rate_hz).round() as usize;
+    let mut rest = vec![spec.q_init; n];
+    add_noise(&mut rest, noise_std_rad, seed ^ 0x005e_ed0f_4e57)?;
+    Ok(RestedObservation { rest, movement })
+}
+
+/// Random weights on the simplex with every weight `>= min` (uniform on that sub-simplex:
+/// `min + (1 - 7 min) * Dirichlet(1, ..., 1)`); `min` must be in `[0, 1/7)`.
+pub fn random_weights<R: rand::Rng>(rng: &mut R, min: f64) -> [f64; crate::arm::NUM_COSTS] {
+    use rand::RngExt;
+    let k = crate::arm::NUM_COSTS;
+    let e: Vec<f64> = (0..k).map(|_| -(1.0 - rng.random::<f64>()).ln()).collect();
+    let s: f64 = e.iter().sum();
+    std::array::from_fn(|i| min + (1.0 - k as f64 * min) * e[i] / s)
+}
+
+/// A random start posture of a pointing movement to a bar in front of the body: shoulder
+/// in [-1.5, 0.6] rad (arm hanging to raised), elbow in [0.2, 2.2] rad, the range of
+/// the `bench ioc` postures P1-P5.
+pub fn random_posture<R: rand::Rng>(rng: &mut R) -> [f64; 2] {
+    use rand::RngExt;
+    [
+        -1.5 + 2.1 * rng.random::<f64>(),
+        0.2 + 2.0 * rng.random::<f64>(),
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
