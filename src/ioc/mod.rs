@@ -39,7 +39,6 @@ pub mod resample;
 pub mod rioc;
 pub mod sensitivity;
 pub mod simplex;
-pub mod start_posture;
 pub mod synth;
 pub mod uncertainty;
 pub mod verdict;
@@ -286,7 +285,8 @@ pub fn identify(
 }
 
 /// [`identify`] for a movement the caller has already placed: the report carries `span`
-/// (segment id and times on the caller's clock).
+/// (segment id and times on the caller's clock). The start posture is the first sample;
+/// [`identify_with_prior`] fits it with the rest before onset as its prior.
 #[allow(clippy::too_many_arguments)]
 pub fn identify_span(
     cfg: &ArmConfig,
@@ -297,6 +297,28 @@ pub fn identify_span(
     method: Method,
     noise_deg: Option<[f64; 2]>,
     span: SegmentSpan,
+) -> Identification {
+    identify_with_prior(cfg, settings, fit, obs, bar_x, method, noise_deg, span, None)
+}
+
+/// [`identify_span`] with the q_0 model of the pooled estimate (issue 8): with `prior`
+/// (the rest before onset: mean, sample count, spread) the start posture `q_0` is a
+/// nuisance parameter fitted with the weights, the prior adding `n |q_0 - mean|^2` to the
+/// objective ([`pool::fit_pooled`] with one movement, the same code as the pooled fit;
+/// starts as RIOC's, [`rioc::starts`]), and the weight standard deviations are those of
+/// gamma with `q_0` profiled out. The bilevel baseline keeps `q_0` fixed, at the rest mean
+/// when there is a prior. Without a prior `q_0` is the first sample, as before.
+#[allow(clippy::too_many_arguments)]
+pub fn identify_with_prior(
+    cfg: &ArmConfig,
+    settings: &IocSettings,
+    fit: &FitSettings,
+    obs: &Observation,
+    bar_x: f64,
+    method: Method,
+    noise_deg: Option<[f64; 2]>,
+    span: SegmentSpan,
+    prior: Option<&pool::RestPrior>,
 ) -> Identification {
     let failed = |why: String| {
         let mut id = Identification::failed(method, span, why);
@@ -319,18 +341,109 @@ pub fn identify_span(
         Ok(ev) => ev,
         Err(e) => return failed(e.to_string()),
     };
-    let outer = match method {
-        Method::Rioc => rioc::run(&mut evaluator, settings),
-        Method::Bilevel => bilevel::run(&mut evaluator, settings),
+    if let Some(p) = prior {
+        if let Err(e) = check_prior(p).and_then(|()| evaluator.set_q_init(p.mean)) {
+            return failed(format!("start-posture prior: {e}"));
+        }
+    }
+    let outer = match (method, prior) {
+        (Method::Rioc, Some(p)) => {
+            return identify_fitted_start(evaluator, settings, fit, obs, bar_x, noise_deg, span, p)
+        }
+        (Method::Rioc, None) => rioc::run(&mut evaluator, settings),
+        (Method::Bilevel, _) => bilevel::run(&mut evaluator, settings),
     };
     summarize(&mut evaluator, &outer, method, fit, noise_deg, span)
+}
+
+fn check_prior(p: &pool::RestPrior) -> Result<(), IocError> {
+    if p.count == 0 || !p.mean.iter().all(|v| v.is_finite()) {
+        return Err(IocError::BadObservation(format!(
+            "needs >= 1 rest sample and a finite mean, got {} sample(s), mean {:?}",
+            p.count, p.mean
+        )));
+    }
+    Ok(())
+}
+
+/// RIOC with `q_0` fitted: the one-movement pooled fit, then the same summary as every
+/// identification, with the profiled weight standard deviations of the fit.
+#[allow(clippy::too_many_arguments)]
+fn identify_fitted_start(
+    mut evaluator: DocEvaluator,
+    settings: &IocSettings,
+    fit: &FitSettings,
+    obs: &Observation,
+    bar_x: f64,
+    noise_deg: Option<[f64; 2]>,
+    span: SegmentSpan,
+    prior: &pool::RestPrior,
+) -> Identification {
+    let method = Method::Rioc;
+    let (starts, notes) = rioc::starts(&mut evaluator, settings);
+    let movement = match pool::PoolMovement::from_observation(
+        span.id,
+        obs,
+        bar_x,
+        Some(prior.clone()),
+        settings.nodes,
+    ) {
+        Ok(m) => m,
+        Err(e) => return Identification::failed(method, span, e.to_string()),
+    };
+    let mut members = [pool::PoolMember {
+        movement,
+        evaluator,
+        q0: prior.mean,
+    }];
+    let noise_variance = noise_deg.map(|n| {
+        let f = members[0].movement.noise_factor;
+        f * 0.5 * (n[0].to_radians().powi(2) + n[1].to_radians().powi(2))
+    });
+    let pooled = pool::fit_pooled(&mut members, settings, &starts, noise_variance);
+    let [member] = members;
+    let mut evaluator = member.evaluator;
+    let mut reason = format!(
+        "{}; start posture fitted with the rest prior ({} samples): q0 = ({:.5}, {:.5}) rad, \
+         {:.3} deg from the rest mean",
+        pooled.reason,
+        prior.count,
+        member.q0[0],
+        member.q0[1],
+        (member.q0[0] - prior.mean[0])
+            .hypot(member.q0[1] - prior.mean[1])
+            .to_degrees()
+    );
+    for n in notes {
+        reason.push_str("; ");
+        reason.push_str(&n);
+    }
+    let outer = OuterResult {
+        gamma: pooled.gamma,
+        objective: pooled.objective,
+        status: match pooled.status {
+            pool::PoolStatus::Converged => SegmentStatus::Converged,
+            pool::PoolStatus::Stalled => SegmentStatus::Stalled,
+            pool::PoolStatus::MaxIterations => SegmentStatus::MaxIterations,
+            pool::PoolStatus::Failed => SegmentStatus::Failed,
+        },
+        reason,
+        iterations: pooled.iterations,
+    };
+    let mut id = summarize(&mut evaluator, &outer, method, fit, noise_deg, span);
+    if id.report.status != SegmentStatus::Failed
+        && pooled.uncertainty.weight_std.iter().all(|s| s.is_finite())
+    {
+        id.report.weight_std = named(&pooled.uncertainty.weight_std);
+    }
+    id
 }
 
 /// Builds the [`Identification`] of an outer loop's result: re-uses (or re-solves) the DOC
 /// at `outer.gamma`, computes the Riemannian Jacobian there for the singular values and the
 /// weight standard deviations, the RMSE over all nodes and joints, the reconstruction (times
-/// from the onset) and the fit verdict (residuals of nodes 1..N: node 0 is fixed to the
-/// first sample), which may demote the status to `poor_fit`. The report is assembled once,
+/// from the onset) and the fit verdict (residuals of nodes 1..N, projected off `dq/dgamma`
+/// and `dq/dq_init` of the same KKT solve), which may demote the status to `poor_fit`. The report is assembled once,
 /// here, with `span`.
 pub fn summarize(
     evaluator: &mut DocEvaluator,
@@ -357,13 +470,18 @@ pub fn summarize(
             r.t.iter_mut().for_each(|t| *t -= t0);
             r
         });
-        let mut gamma_jacobian = None;
-        match evaluator.jacobian() {
-            Ok(jac) => {
+        // dq/dgamma and dq/dq_init from one KKT solve; dq/dgamma alone if that fails.
+        let jacobians = match evaluator.jacobian_with_start() {
+            Ok((jac, start)) => Ok((jac, Some(start))),
+            Err(e) => evaluator.jacobian().map(|jac| (jac, None)).map_err(|_| e),
+        };
+        let mut absorbed = None;
+        match jacobians {
+            Ok((jac, start)) => {
                 let unc = uncertainty::weight_covariance(&jac.dq, id.objective);
                 id.report.singular_values = unc.singular_values.clone();
                 id.report.weight_std = named(&unc.weight_std);
-                gamma_jacobian = Some(jac.dq);
+                absorbed = Some((jac.dq, start.map(|s| s.dq)));
             }
             Err(e) => {
                 if !id.report.reason.is_empty() {
@@ -372,13 +490,7 @@ pub fn summarize(
                 id.report.reason.push_str(&format!("no uncertainty: {e}"));
             }
         }
-        judge_fit(
-            &mut id,
-            evaluator,
-            gamma_jacobian.as_deref(),
-            fit,
-            noise_deg,
-        );
+        judge_fit(&mut id, evaluator, absorbed.as_ref(), fit, noise_deg);
     } else if id.report.status != SegmentStatus::Failed {
         id.report.status = SegmentStatus::Failed;
         id.report.reason = format!("{}; no DOC solution at the final weights", outer.reason);
@@ -396,7 +508,7 @@ pub fn summarize(
 fn judge_fit(
     id: &mut Identification,
     evaluator: &DocEvaluator,
-    gamma_jacobian: Option<&[[f64; NUM_GAMMA]]>,
+    jacobians: Option<&GammaAndStart>,
     fit: &FitSettings,
     noise_deg: Option<[f64; 2]>,
 ) {
@@ -408,7 +520,7 @@ fn judge_fit(
         .skip(1)
         .map(|r| [r[0], r[1]])
         .collect();
-    let (absorbed, note) = absorbed_directions(evaluator, gamma_jacobian);
+    let (absorbed, note) = absorbed_directions(jacobians);
     if let Some(note) = note {
         id.report.reason.push_str("; ");
         id.report.reason.push_str(&note);
@@ -435,30 +547,24 @@ fn judge_fit(
     }
 }
 
-/// The directions the fit absorbs, rows of nodes 1..N: `dq/dgamma` and `dq/dq_init`
-/// ([`start_posture`]). Without them, `NUM_GAMMA` parameters and the raw residual (with a
-/// note saying why).
-fn absorbed_directions(
-    evaluator: &DocEvaluator,
-    gamma_jacobian: Option<&[[f64; NUM_GAMMA]]>,
-) -> (verdict::Absorbed, Option<String>) {
+/// `dq/dgamma` and (when its solve succeeded) `dq/dq_init`, rows node-major.
+type GammaAndStart = (Vec<[f64; NUM_GAMMA]>, Option<Vec<[f64; 2]>>);
+
+/// The directions the fit absorbs, rows of nodes 1..N: `dq/dgamma` and `dq/dq_init`, the
+/// exact columns of one KKT solve ([`Sensitivity::jacobian_with_start`]): whether `q_0` is
+/// the first noisy sample or fitted with a prior, its error moves the whole movement along
+/// `dq/dq_init`. Without them, `NUM_GAMMA` parameters and the raw residual (with a note
+/// saying why).
+fn absorbed_directions(jacobians: Option<&GammaAndStart>) -> (verdict::Absorbed, Option<String>) {
     let plain = verdict::Absorbed::Parameters(NUM_GAMMA);
-    let Some(dq) = gamma_jacobian else {
+    let Some((dq, start)) = jacobians else {
         return (plain, None);
     };
-    let Some((_, sol, _)) = evaluator.last() else {
-        return (plain, None);
+    let Some(j0) = start else {
+        let note = "within-noise test without the start posture's effect: no dq/dq_init";
+        return (plain, Some(note.into()));
     };
-    // The identification's own DOC accuracy (its default IPM settings, tol 1e-10).
-    let ipm = IocSettings::default().ipm;
-    let start = match start_posture::start_jacobian(evaluator.doc(), sol, &ipm) {
-        Ok(j0) => j0,
-        Err(e) => {
-            let note = format!("within-noise test without the start posture's effect: {e}");
-            return (plain, Some(note));
-        }
-    };
-    if start.len() != dq.len() {
+    if j0.len() != dq.len() {
         return (plain, None);
     }
     let rows = dq.len().saturating_sub(2);
@@ -466,7 +572,7 @@ fn absorbed_directions(
         if k < NUM_GAMMA {
             dq[i + 2][k]
         } else {
-            start[i + 2][k - NUM_GAMMA]
+            j0[i + 2][k - NUM_GAMMA]
         }
     });
     (verdict::Absorbed::Directions(d), None)

@@ -44,8 +44,15 @@ struct StartOutcome {
     iterations: usize,
 }
 
-/// Runs RIOC from every start and leaves the evaluator's last solution at the best point.
-pub fn run(ev: &mut DocEvaluator, settings: &IocSettings) -> OuterResult {
+/// The starts of an identification, in order: the inverse-KKT estimate (at the
+/// evaluator's current start posture), the simplex centre (with `multistart`, or when there
+/// is no estimate), then `extra_starts` seeded random points (with `multistart`); and the
+/// notes on starts that could not be made. Shared by RIOC, the per-movement fit with a
+/// fitted start posture and the pooled estimator.
+pub fn starts(
+    ev: &mut DocEvaluator,
+    settings: &IocSettings,
+) -> (Vec<([f64; NUM_GAMMA], String)>, Vec<String>) {
     let centre = [1.0 / NUM_COSTS as f64; NUM_GAMMA];
     let mut starts: Vec<([f64; NUM_GAMMA], String)> = Vec::new();
     let mut notes = Vec::new();
@@ -63,6 +70,13 @@ pub fn run(ev: &mut DocEvaluator, settings: &IocSettings) -> OuterResult {
             starts.push((g, format!("random start {}", k + 1)));
         }
     }
+    (starts, notes)
+}
+
+/// Runs RIOC from every start and leaves the evaluator's last solution at the best point.
+pub fn run(ev: &mut DocEvaluator, settings: &IocSettings) -> OuterResult {
+    let centre = [1.0 / NUM_COSTS as f64; NUM_GAMMA];
+    let (mut starts, mut notes) = starts(ev, settings);
     let mut best: Option<(StartOutcome, String)> = None;
     let mut iterations = 0;
     let mut k = 0;

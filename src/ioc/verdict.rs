@@ -17,7 +17,8 @@
 //! ```
 //!
 //! With [`Absorbed::Directions`] `D` (the directions the fit absorbs: `dq/dgamma`, and
-//! `dq/dq_init` for a start posture taken from one noisy sample, [`super::start_posture`]),
+//! `dq/dq_init` for a start posture taken from one noisy sample or fitted with a prior,
+//! exact KKT columns, [`super::Sensitivity::jacobian_with_start`]),
 //! `chi2 = |(I - P) r_w|^2` with `P` the projector onto the span of the whitened `D`, and
 //! `p = rank D`: to first order the residual of a correct model is then noise projected off
 //! `p` directions, chi-square with `n - p` degrees of freedom.

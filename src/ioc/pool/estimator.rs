@@ -10,7 +10,7 @@
 //! recorded with their reason. Every applied movement yields one [`SubjectUpdate`]; the
 //! state is saved after each when `pool.state_file` is set.
 
-use super::super::{inverse_kkt, IocSettings, NUM_GAMMA};
+use super::super::{rioc, IocSettings, NUM_GAMMA};
 use super::consistency::consistency_test;
 use super::fit::{fit_pooled, profile_start, PoolStatus, PooledFit};
 use super::movement::{PoolMember, PoolMovement};
@@ -18,8 +18,7 @@ use super::settings::{ChangePolicy, PoolSettings};
 use super::state::{EstimateCore, EstimatorState, WindowEntry};
 use super::subject::{ConsistencyRecord, Exclusion, SubjectUpdate};
 use super::PoolError;
-use crate::arm::{ArmConfig, NUM_COSTS};
-use rand::{RngExt, SeedableRng};
+use crate::arm::ArmConfig;
 use std::collections::BTreeMap;
 use std::time::Instant;
 
@@ -222,29 +221,12 @@ impl SubjectEstimator {
         (dof > 0).then(|| factor * ss / dof as f64)
     }
 
+    /// The starts of per-movement identification ([`rioc::starts`]) and the pooled
+    /// estimate.
     fn own_starts(&self, member: &mut PoolMember) -> Starts {
-        let mut starts: Starts = Vec::new();
-        if let Ok(e) = inverse_kkt::estimate(&mut member.evaluator) {
-            starts.push((e.gamma, "inverse-KKT estimate".into()));
-        }
-        let centre = [1.0 / NUM_COSTS as f64; NUM_GAMMA];
-        if self.ioc.multistart || starts.is_empty() {
-            starts.push((centre, "simplex centre".into()));
-        }
+        let (mut starts, _) = rioc::starts(&mut member.evaluator, &self.ioc);
         if let Some(e) = &self.state.estimate {
             starts.push((e.gamma, "pooled estimate".into()));
-        }
-        if self.ioc.multistart {
-            let mut rng = rand::rngs::StdRng::seed_from_u64(self.ioc.seed);
-            for k in 0..self.ioc.extra_starts {
-                let e: [f64; NUM_COSTS] =
-                    std::array::from_fn(|_| -(1.0 - rng.random::<f64>()).ln());
-                let s: f64 = e.iter().sum();
-                starts.push((
-                    std::array::from_fn(|i| e[i] / s),
-                    format!("random start {}", k + 1),
-                ));
-            }
         }
         starts
     }
