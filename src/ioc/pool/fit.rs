@@ -76,7 +76,69 @@ struct Point {
     blocks: Vec<MovementBlock>,
 }
 
-/// Solves every movement's DOC at `(gamma, q0_m)`; the objective and the solutions.
+/// `f` on every member with its own item, in parallel over the available cores (scoped
+/// threads over contiguous chunks; one movement runs on the caller's thread). Results in
+/// the members' order.
+fn for_each_member<T: Sync, R: Send>(
+    members: &mut [PoolMember],
+    items: &[T],
+    f: impl Fn(&mut PoolMember, &T) -> R + Sync,
+) -> Vec<R> {
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(members.len());
+    if threads <= 1 {
+        return members.iter_mut().zip(items).map(|(m, t)| f(m, t)).collect();
+    }
+    let chunk = members.len().div_ceil(threads);
+    let f = &f;
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = members
+            .chunks_mut(chunk)
+            .zip(items.chunks(chunk))
+            .map(|(ms, ts)| {
+                scope.spawn(move || {
+                    ms.iter_mut()
+                        .zip(ts)
+                        .map(|(m, t)| f(m, t))
+                        .collect::<Vec<R>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| match h.join() {
+                Ok(v) => v,
+                Err(payload) => std::panic::resume_unwind(payload),
+            })
+            .collect()
+    })
+}
+
+/// One movement's DOC at `(gamma, q0)`: its objective (data and prior) and solution.
+fn evaluate_one(
+    m: &mut PoolMember,
+    gamma: &[f64; NUM_GAMMA],
+    q: &[f64; 2],
+) -> Result<(f64, Solution), String> {
+    let id = m.movement.id;
+    m.evaluator
+        .set_q_init(*q)
+        .map_err(|e| format!("movement {id}: {e}"))?;
+    let sol = m
+        .evaluator
+        .solve(gamma)
+        .map_err(|e| format!("movement {id}: {e}"))?
+        .clone();
+    let mut f = m.evaluator.last_objective();
+    if let Some(p) = &m.movement.prior {
+        f += p.penalty(q);
+    }
+    Ok((f, sol))
+}
+
+/// Solves every movement's DOC at `(gamma, q0_m)` (in parallel); the objective and the
+/// solutions.
 fn evaluate(
     members: &mut [PoolMember],
     gamma: &[f64; NUM_GAMMA],
@@ -84,51 +146,41 @@ fn evaluate(
 ) -> Result<(f64, Vec<Solution>), String> {
     let mut f = 0.0;
     let mut sols = Vec::with_capacity(members.len());
-    for (m, q) in members.iter_mut().zip(q0) {
-        let id = m.movement.id;
-        m.evaluator
-            .set_q_init(*q)
-            .map_err(|e| format!("movement {id}: {e}"))?;
-        let sol = m
-            .evaluator
-            .solve(gamma)
-            .map_err(|e| format!("movement {id}: {e}"))?
-            .clone();
-        f += m.evaluator.last_objective();
-        if let Some(p) = &m.movement.prior {
-            f += p.penalty(q);
-        }
+    for out in for_each_member(members, q0, |m, q| evaluate_one(m, gamma, q)) {
+        let (fm, sol) = out?;
+        f += fm;
         sols.push(sol);
     }
     Ok((f, sols))
 }
 
-/// The blocks at the evaluators' last solutions (which must be at `q0`).
+/// One movement's block at its evaluator's last solution (which must be at `q`).
+fn linearize_one(m: &mut PoolMember, q: &[f64; 2]) -> Result<MovementBlock, String> {
+    let id = m.movement.id;
+    let (jac, start) = m
+        .evaluator
+        .jacobian_with_start()
+        .map_err(|e| format!("movement {id}: no Jacobian: {e}"))?;
+    let x = &m
+        .evaluator
+        .last()
+        .ok_or_else(|| format!("movement {id}: no DOC solution"))?
+        .1
+        .x;
+    let r = m.evaluator.residuals_of(x);
+    Ok(MovementBlock::new(
+        &r,
+        &jac,
+        &start,
+        m.movement.prior.as_ref(),
+        q,
+    ))
+}
+
+/// The blocks at the evaluators' last solutions (which must be at `q0`), in parallel.
 fn linearize(members: &mut [PoolMember], q0: &[[f64; 2]]) -> Result<Vec<MovementBlock>, String> {
-    members
-        .iter_mut()
-        .zip(q0)
-        .map(|(m, q)| {
-            let id = m.movement.id;
-            let (jac, start) = m
-                .evaluator
-                .jacobian_with_start()
-                .map_err(|e| format!("movement {id}: no Jacobian: {e}"))?;
-            let x = &m
-                .evaluator
-                .last()
-                .ok_or_else(|| format!("movement {id}: no DOC solution"))?
-                .1
-                .x;
-            let r = m.evaluator.residuals_of(x);
-            Ok(MovementBlock::new(
-                &r,
-                &jac,
-                &start,
-                m.movement.prior.as_ref(),
-                q,
-            ))
-        })
+    for_each_member(members, q0, linearize_one)
+        .into_iter()
         .collect()
 }
 
