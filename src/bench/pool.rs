@@ -3,7 +3,8 @@
 //! Per seed, one person (weights drawn with every weight >= 0.02) makes 10 movements from
 //! random start postures (0.3 deg noise, 100 Hz, a 0.3 s rest before each onset as the
 //! start-posture prior; [`super::session`]) fed to a [`SubjectEstimator`] (window 10,
-//! policy `exclude`, so that a false alarm is counted and the session goes on). Measured:
+//! policy `exclude`, so that a false alarm is counted and the session goes on; movements
+//! are tested once the estimate holds `pool.min_reference` = 4 of them). Measured:
 //! the median `|dw|_1` of single movements (each fitted alone, same q_0 model) and of the
 //! pooled estimate after 2, 5 and 10 movements; the median ratio of the pooled error to its
 //! linearised prediction `sum_k sqrt(2/pi) std_k` (the mean of `|N(0, std_k^2)|`, std
@@ -207,7 +208,7 @@ pub fn run(args: &PoolBenchArgs) -> anyhow::Result<()> {
                     .any(|u| u.last_consistency.as_ref().is_some_and(|c| !c.consistent));
                 r.changes_detected += usize::from(flagged);
                 for u in &u[1..CHANGE_AT] {
-                    if let Some(c) = &u.last_consistency {
+                    if let Some(c) = u.last_consistency.as_ref().filter(|c| c.statistic.is_some()) {
                         r.tested += 1;
                         r.false_alarms += usize::from(!c.consistent);
                     }

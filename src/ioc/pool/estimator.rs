@@ -226,6 +226,9 @@ impl SubjectEstimator {
     fn own_starts(&self, member: &mut PoolMember) -> Starts {
         let (mut starts, _) = rioc::starts(&mut member.evaluator, &self.ioc);
         if let Some(e) = &self.state.estimate {
+            // Warm-started from the estimate, which replaces the simplex centre.
+            let centre = [1.0 / (NUM_GAMMA + 1) as f64; NUM_GAMMA];
+            starts.retain(|(g, _)| *g != centre);
             starts.push((e.gamma, "pooled estimate".into()));
         }
         starts
@@ -268,6 +271,12 @@ impl SubjectEstimator {
             self.state.consistency.push(untested(id));
             return self.adopt(member, own, None, own_solves);
         };
+        if self.members.len() < self.settings.min_reference.min(self.settings.window) {
+            // Too few movements to define a reference: pooled untested.
+            let record = untested(id);
+            self.state.consistency.push(record.clone());
+            return self.pool_member(member, &own, own_solves, noise, &reference, record);
+        }
         let mut member = member;
         let rss_ref = profile_start(&mut member, &reference.gamma).ok();
         let c = consistency_test(
@@ -309,6 +318,20 @@ impl SubjectEstimator {
             }
         }
         self.state.consistency.push(record.clone());
+        self.pool_member(member, &own, own_solves, noise, &reference, record)
+    }
+
+    /// Pools a movement accepted into the estimate (fitted alone as `own`).
+    fn pool_member(
+        &mut self,
+        member: PoolMember,
+        own: &PooledFit,
+        own_solves: u32,
+        noise: Option<f64>,
+        reference: &EstimateCore,
+        record: ConsistencyRecord,
+    ) -> SubjectUpdate {
+        let id = member.movement.id;
         // Pool: the window's latest movements plus this one, warm-started from the estimate.
         self.members.push(member);
         if self.members.len() > self.settings.window {

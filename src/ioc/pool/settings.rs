@@ -32,6 +32,14 @@ pub struct PoolSettings {
     /// Segment id of the first movement expected after start: updates are applied in
     /// segment-id order from here.
     pub first_segment_id: u32,
+    /// Movements the estimate must hold before a new movement is tested against it; until
+    /// then movements are pooled untested (a change of person among the first ones goes
+    /// unnoticed). With 2-3 movements the reference's linearised covariance underestimates
+    /// its error on DOC movements (ill-conditioned, simplex-clipped estimates), and a test
+    /// against it is anti-conservative: `rioc bench pool` measured 9.6 % false alarms per
+    /// movement at significance 0.01 with tests from the second movement on. A window
+    /// smaller than this tests once the window is full.
+    pub min_reference: usize,
     /// Measured joint-angle noise (deg) flooring the covariance scale; `None`: the spread
     /// of the rest samples before onset, when the movements carry them.
     pub noise_std_deg: Option<f64>,
@@ -45,6 +53,7 @@ impl Default for PoolSettings {
             significance: 0.01,
             state_file: None,
             first_segment_id: 0,
+            min_reference: 4,
             noise_std_deg: None,
         }
     }
@@ -63,6 +72,9 @@ impl PoolSettings {
                 "significance",
                 format!("must be in (0, 1), got {}", self.significance),
             );
+        }
+        if self.min_reference == 0 {
+            return bad("min_reference", "must be >= 1 movement".into());
         }
         if let Some(s) = self.noise_std_deg {
             if !(s.is_finite() && s >= 0.0) {
