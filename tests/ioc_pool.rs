@@ -209,12 +209,13 @@ fn submit(
         .expect("in order")
 }
 
+/// Under the null (one person), movements tested against an estimate of at least
+/// `pool.min_reference` = 4 movements are rejected at about the test's level. (Against pools
+/// of 2-3 movements the test is anti-conservative on DOC movements, 11/80 rejected at 5 %,
+/// which is why the estimator does not test before 4.)
 #[test]
-#[ignore = "known failure: on DOC movements the test is anti-conservative against pools of \
-            2-3 movements (measured 11/80 rejected at 5 %, heavy upper tail); the linear-model \
-            distribution is checked in ioc::pool::consistency::tests"]
 fn consistency_test_rejects_at_its_level_under_the_null() {
-    // Each seed: a person, two movements pooled, then two more tested against the
+    // Each seed: a person, four movements pooled untested, then two more tested against the
     // estimate of the others. Significance 0.05: rejections ~ Binomial(n, 0.05).
     let cfg = config();
     let settings = ioc(50);
@@ -223,22 +224,29 @@ fn consistency_test_rejects_at_its_level_under_the_null() {
         significance: 0.05,
         ..PoolSettings::default()
     };
+    assert_eq!(pool.min_reference, 4);
     let (mut tested, mut rejected) = (0usize, 0usize);
     let mut stats = Vec::new();
     for seed in 0..40u64 {
         let mut rng = rand::rngs::StdRng::seed_from_u64(1000 + seed);
         let w = rioc::ioc::synth::random_weights(&mut rng, 0.02);
         let mut est = SubjectEstimator::new(&cfg, &settings, &pool).expect("estimator");
-        for id in 0..4 {
+        for id in 0..6 {
             let s = session::movement(&cfg, &settings, &w, 0.3f64.to_radians(), id, &mut rng)
                 .expect("movement");
             let u = submit(&mut est, s);
-            if id >= 2 {
-                let c = u[0].last_consistency.clone().expect("tested");
-                tested += 1;
-                rejected += usize::from(!c.consistent);
-                stats.push(c.statistic.expect("finite statistic"));
+            let c = u[0].last_consistency.clone();
+            if id < 4 {
+                assert!(
+                    c.is_none_or(|c| c.statistic.is_none() && c.consistent),
+                    "movement {id} tested against fewer than 4"
+                );
+                continue;
             }
+            let c = c.expect("tested");
+            tested += 1;
+            rejected += usize::from(!c.consistent);
+            stats.push(c.statistic.expect("finite statistic"));
         }
     }
     let mean = stats.iter().sum::<f64>() / stats.len() as f64;

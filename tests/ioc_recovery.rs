@@ -238,3 +238,83 @@ fn bad_input_gives_a_failed_report_not_a_panic() {
     assert_eq!((id.report.start, id.report.end), (0.0, 1.0));
     assert!(id.reconstruction.is_none() && id.report.weights.is_empty());
 }
+
+/// The q_0 model of issue 8: with a rest prior the start posture is fitted with the
+/// weights. Noise-free movements with the exact rest mean are identified back as without
+/// it; with a prior 0.3 deg off (30 rest samples) the fitted start posture moves towards
+/// the true one, which the movement itself determines.
+#[test]
+fn noise_free_movements_with_a_rest_prior_are_identified_back() {
+    use rioc::ioc::pool::RestPrior;
+    use rioc::ioc::{identify_with_prior, observation_span};
+    let cfg = config();
+    let mut well_conditioned = 0;
+    for (i, mv) in random_movements(7, 6).iter().enumerate() {
+        let obs = observe(&cfg, mv);
+        let off = 0.3f64.to_radians();
+        for (mean, exact) in [
+            (mv.q_init, true),
+            ([mv.q_init[0] + off, mv.q_init[1] - off], false),
+        ] {
+            let prior = RestPrior {
+                mean,
+                count: 30,
+                variance: Some(1e-8),
+            };
+            let id = identify_with_prior(
+                &cfg,
+                &settings(),
+                &FitSettings::default(),
+                &obs,
+                mv.bar_x,
+                Method::Rioc,
+                None,
+                observation_span(&obs),
+                Some(&prior),
+            );
+            let r = &id.report;
+            assert!(
+                r.reason
+                    .contains("start posture fitted with the rest prior"),
+                "case {i}: {}",
+                r.reason
+            );
+            let w: Vec<f64> = rioc::arm::CostTerm::ALL
+                .iter()
+                .map(|k| r.weights[k.name()])
+                .collect();
+            let err: f64 = w.iter().zip(&mv.weights).map(|(a, b)| (a - b).abs()).sum();
+            let sv = &r.singular_values;
+            let ratio = sv[sv.len() - 1] / sv[0];
+            let rec = id.reconstruction.as_ref().expect("reconstruction");
+            let q0_err = (rec.q[0][0] - mv.q_init[0]).hypot(rec.q[0][1] - mv.q_init[1]);
+            let rmse = r.rmse_deg.expect("rmse");
+            println!(
+                "case {i} exact prior {exact}: |dw|_1 {err:.2e}, rmse {rmse:.2e} deg, \
+                 |q0 - q0_true| {:.2e} deg, {}",
+                q0_err.to_degrees(),
+                r.reason
+            );
+            if exact {
+                assert_eq!(r.status, SegmentStatus::Converged, "case {i}: {}", r.reason);
+                assert!(rmse < 0.01, "case {i}: rmse {rmse} deg");
+                assert!(q0_err < 1e-5, "case {i}: q0 error {q0_err:e} rad");
+                if ratio > 1e-4 {
+                    well_conditioned += 1;
+                    assert!(err < 1e-3, "case {i}: |w - w_true|_1 = {err:e}");
+                }
+            } else {
+                // sqrt(2) 0.3 deg off at the prior; the fit pulls q0 towards the truth.
+                assert!(
+                    q0_err < 0.5 * off * 2f64.sqrt(),
+                    "case {i}: fitted q0 {:.3} deg from the truth",
+                    q0_err.to_degrees()
+                );
+            }
+        }
+    }
+    assert!(
+        well_conditioned >= 3,
+        "only {well_conditioned} well-conditioned cases"
+    );
+}

@@ -208,7 +208,11 @@ pub fn run(args: &PoolBenchArgs) -> anyhow::Result<()> {
                     .any(|u| u.last_consistency.as_ref().is_some_and(|c| !c.consistent));
                 r.changes_detected += usize::from(flagged);
                 for u in &u[1..CHANGE_AT] {
-                    if let Some(c) = u.last_consistency.as_ref().filter(|c| c.statistic.is_some()) {
+                    if let Some(c) = u
+                        .last_consistency
+                        .as_ref()
+                        .filter(|c| c.statistic.is_some())
+                    {
                         r.tested += 1;
                         r.false_alarms += usize::from(!c.consistent);
                     }

@@ -298,7 +298,9 @@ pub fn identify_span(
     noise_deg: Option<[f64; 2]>,
     span: SegmentSpan,
 ) -> Identification {
-    identify_with_prior(cfg, settings, fit, obs, bar_x, method, noise_deg, span, None)
+    identify_with_prior(
+        cfg, settings, fit, obs, bar_x, method, noise_deg, span, None,
+    )
 }
 
 /// [`identify_span`] with the q_0 model of the pooled estimate (issue 8): with `prior`

@@ -88,7 +88,11 @@ fn for_each_member<T: Sync, R: Send>(
         .map_or(1, |n| n.get())
         .min(members.len());
     if threads <= 1 {
-        return members.iter_mut().zip(items).map(|(m, t)| f(m, t)).collect();
+        return members
+            .iter_mut()
+            .zip(items)
+            .map(|(m, t)| f(m, t))
+            .collect();
     }
     let chunk = members.len().div_ceil(threads);
     let f = &f;
