@@ -241,8 +241,8 @@ fn bad_input_gives_a_failed_report_not_a_panic() {
 
 /// The q_0 model of issue 8: with a rest prior the start posture is fitted with the
 /// weights. Noise-free movements with the exact rest mean are identified back as without
-/// it; with a prior 0.3 deg off (30 rest samples) the fitted start posture moves towards
-/// the true one, which the movement itself determines.
+/// it; with a one-sample prior 0.3 deg off the fitted start posture moves towards the true
+/// one, which the movement itself determines.
 #[test]
 fn noise_free_movements_with_a_rest_prior_are_identified_back() {
     use rioc::ioc::pool::RestPrior;
@@ -252,13 +252,15 @@ fn noise_free_movements_with_a_rest_prior_are_identified_back() {
     for (i, mv) in random_movements(7, 6).iter().enumerate() {
         let obs = observe(&cfg, mv);
         let off = 0.3f64.to_radians();
-        for (mean, exact) in [
-            (mv.q_init, true),
-            ([mv.q_init[0] + off, mv.q_init[1] - off], false),
+        // A 30-sample rest at the true posture; a one-sample "rest" 0.3 deg off (weighted as
+        // one sample, so the movement determines q_0).
+        for (mean, count, exact) in [
+            (mv.q_init, 30, true),
+            ([mv.q_init[0] + off, mv.q_init[1] - off], 1, false),
         ] {
             let prior = RestPrior {
                 mean,
-                count: 30,
+                count,
                 variance: Some(1e-8),
             };
             let id = identify_with_prior(
