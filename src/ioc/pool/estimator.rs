@@ -10,7 +10,7 @@
 //! recorded with their reason. Every applied movement yields one [`SubjectUpdate`]; the
 //! state is saved after each when `pool.state_file` is set.
 
-use super::super::{inverse_kkt, IocSettings, NUM_GAMMA};
+use super::super::{rioc, IocSettings, NUM_GAMMA};
 use super::consistency::consistency_test;
 use super::fit::{fit_pooled, profile_start, PoolStatus, PooledFit};
 use super::movement::{PoolMember, PoolMovement};
@@ -18,8 +18,7 @@ use super::settings::{ChangePolicy, PoolSettings};
 use super::state::{EstimateCore, EstimatorState, WindowEntry};
 use super::subject::{ConsistencyRecord, Exclusion, SubjectUpdate};
 use super::PoolError;
-use crate::arm::{ArmConfig, NUM_COSTS};
-use rand::{RngExt, SeedableRng};
+use crate::arm::ArmConfig;
 use std::collections::BTreeMap;
 use std::time::Instant;
 
@@ -222,29 +221,15 @@ impl SubjectEstimator {
         (dof > 0).then(|| factor * ss / dof as f64)
     }
 
+    /// The starts of per-movement identification ([`rioc::starts`]) and the pooled
+    /// estimate.
     fn own_starts(&self, member: &mut PoolMember) -> Starts {
-        let mut starts: Starts = Vec::new();
-        if let Ok(e) = inverse_kkt::estimate(&mut member.evaluator) {
-            starts.push((e.gamma, "inverse-KKT estimate".into()));
-        }
-        let centre = [1.0 / NUM_COSTS as f64; NUM_GAMMA];
-        if self.ioc.multistart || starts.is_empty() {
-            starts.push((centre, "simplex centre".into()));
-        }
+        let (mut starts, _) = rioc::starts(&mut member.evaluator, &self.ioc);
         if let Some(e) = &self.state.estimate {
+            // Warm-started from the estimate, which replaces the simplex centre.
+            let centre = [1.0 / (NUM_GAMMA + 1) as f64; NUM_GAMMA];
+            starts.retain(|(g, _)| *g != centre);
             starts.push((e.gamma, "pooled estimate".into()));
-        }
-        if self.ioc.multistart {
-            let mut rng = rand::rngs::StdRng::seed_from_u64(self.ioc.seed);
-            for k in 0..self.ioc.extra_starts {
-                let e: [f64; NUM_COSTS] =
-                    std::array::from_fn(|_| -(1.0 - rng.random::<f64>()).ln());
-                let s: f64 = e.iter().sum();
-                starts.push((
-                    std::array::from_fn(|i| e[i] / s),
-                    format!("random start {}", k + 1),
-                ));
-            }
         }
         starts
     }
@@ -286,6 +271,12 @@ impl SubjectEstimator {
             self.state.consistency.push(untested(id));
             return self.adopt(member, own, None, own_solves);
         };
+        if self.members.len() < self.settings.min_reference.min(self.settings.window) {
+            // Too few movements to define a reference: pooled untested.
+            let record = untested(id);
+            self.state.consistency.push(record.clone());
+            return self.pool_member(member, &own, own_solves, noise, &reference, record);
+        }
         let mut member = member;
         let rss_ref = profile_start(&mut member, &reference.gamma).ok();
         let c = consistency_test(
@@ -327,6 +318,20 @@ impl SubjectEstimator {
             }
         }
         self.state.consistency.push(record.clone());
+        self.pool_member(member, &own, own_solves, noise, &reference, record)
+    }
+
+    /// Pools a movement accepted into the estimate (fitted alone as `own`).
+    fn pool_member(
+        &mut self,
+        member: PoolMember,
+        own: &PooledFit,
+        own_solves: u32,
+        noise: Option<f64>,
+        reference: &EstimateCore,
+        record: ConsistencyRecord,
+    ) -> SubjectUpdate {
+        let id = member.movement.id;
         // Pool: the window's latest movements plus this one, warm-started from the estimate.
         self.members.push(member);
         if self.members.len() > self.settings.window {
