@@ -8,6 +8,7 @@ pub mod config;
 pub mod doc;
 pub mod identify;
 pub mod node;
+pub mod rests;
 pub mod synth;
 
 use crate::arm::ArmConfig;

@@ -3,7 +3,7 @@
 use super::args::count;
 use super::{load_setup, parse_finite, parse_nonnegative, parse_positive};
 use crate::arm::{CostTerm, DocSpec, NUM_COSTS};
-use crate::ioc::{csv, synth};
+use crate::ioc::{csv, synth, Observation};
 use anyhow::{bail, Context};
 use std::path::PathBuf;
 
@@ -41,6 +41,10 @@ pub struct SynthArgs {
     /// Seed of the noise.
     #[arg(long, default_value_t = 0, allow_hyphen_values = true)]
     pub seed: u64,
+    /// Seconds of rest written before the movement (at the start posture) and after it (at
+    /// the final posture), with the same noise; 0 for none.
+    #[arg(long, default_value_t = 0.3, value_parser = parse_nonnegative, allow_hyphen_values = true)]
+    pub rest: f64,
     /// Output CSV (`t,shoulder,elbow`).
     #[arg(long)]
     pub out: PathBuf,
@@ -80,17 +84,52 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
         final_rest: true,
     };
     let noise = args.noise_deg.to_radians();
-    let obs = synth::observation(&cfg, &spec, &settings.ipm, args.rate, noise, args.seed)
+    let movement = synth::movement(&cfg, &spec, &settings.ipm, args.rate)
         .context("cannot make the synthetic movement")?;
+    let mut obs = with_rests(&movement, args.rest, args.rate)?;
+    synth::add_noise(&mut obs.q, noise, args.seed).context("--noise-deg")?;
     csv::write_observation(&args.out, &obs)?;
     eprintln!(
-        "synth: {} samples over {} s at {} Hz (noise {} deg, seed {}) written to {}",
+        "synth: {} samples ({} s of movement, {} s of rest before and after) at {} Hz \
+         (noise {} deg, seed {}) written to {}",
         obs.t.len(),
         args.duration,
+        args.rest,
         args.rate,
         args.noise_deg,
         args.seed,
         args.out.display()
     );
     Ok(())
+}
+
+/// The noise-free samples of `movement` (times from 0) between `round(rest_s * rate_hz)`
+/// samples at its first posture and as many at its last, one sample interval apart; times
+/// from 0 at the first rest sample.
+pub fn with_rests(
+    movement: &synth::Movement,
+    rest_s: f64,
+    rate_hz: f64,
+) -> anyhow::Result<Observation> {
+    let (Some(&first), Some(&last), Some(&t_end)) =
+        (movement.q.first(), movement.q.last(), movement.t.last())
+    else {
+        bail!("the synthetic movement has no samples");
+    };
+    let n = (rest_s * rate_hz).round();
+    if n > synth::MAX_SAMPLES as f64 {
+        bail!("--rest {rest_s} s at {rate_hz} Hz: more than {} samples", synth::MAX_SAMPLES);
+    }
+    let n = n as usize;
+    let step = 1.0 / rate_hz;
+    let lead = n as f64 * step;
+    let mut obs = Observation {
+        t: (0..n).map(|k| k as f64 * step).collect(),
+        q: vec![first; n],
+    };
+    obs.t.extend(movement.t.iter().map(|t| t + lead));
+    obs.q.extend_from_slice(&movement.q);
+    obs.t.extend((1..=n).map(|k| lead + t_end + k as f64 * step));
+    obs.q.extend(std::iter::repeat_n(last, n));
+    Ok(obs)
 }

@@ -118,7 +118,15 @@ impl NoiseEstimator {
         self.since_update = 0;
     }
 
-    /// Current estimate (rad), `None` before [`MIN_RESIDUALS`] residuals.
+    /// Starts from `sigma` (rad) until [`MIN_RESIDUALS`] residuals give a measurement.
+    pub fn set_prior(&mut self, sigma: [f64; 2]) {
+        if self.residuals[0].len() < MIN_RESIDUALS {
+            self.sigma = Some(sigma);
+        }
+    }
+
+    /// Current estimate (rad), `None` before [`MIN_RESIDUALS`] residuals (unless a prior
+    /// was set).
     pub fn sigma(&self) -> Option<[f64; 2]> {
         self.sigma
     }

@@ -83,6 +83,16 @@ impl Segmenter {
         })
     }
 
+    /// The same segmenter starting from a noise estimate (deg per joint, finite, >= 0),
+    /// used until it has measured the noise at rest itself: for offline use on a short
+    /// file whose rests are too short for the online estimate (`rioc identify`).
+    pub fn with_noise_prior(mut self, noise_deg: [f64; 2]) -> Self {
+        if noise_deg.iter().all(|v| v.is_finite() && *v >= 0.0) {
+            self.noise.set_prior(noise_deg.map(f64::to_radians));
+        }
+        self
+    }
+
     pub fn settings(&self) -> &SegmenterSettings {
         &self.settings
     }
