@@ -1,6 +1,7 @@
 //! The `rioc identify` and `rioc synth` commands, run as the built binary on good and bad
 //! input: good runs produce the report schema (and a figure), bad ones fail with a message
-//! that names the problem, never with a panic.
+//! that names the problem, never with a panic. Rests in the CSV give the noise; movements
+//! that do not end at rest on the bar are rejected (exit 1) with the failed test named.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -60,6 +61,8 @@ fn synth(dir: &Path, extra: &[&str]) -> PathBuf {
         "30",
         "--rate",
         "50",
+        "--rest",
+        "0",
         "--out",
         out.to_str().expect("utf-8 path"),
     ];
@@ -426,4 +429,293 @@ fn bad_arguments_are_named() {
         ],
         &["q_init"],
     );
+}
+
+/// `rioc synth` at 100 Hz with its default rests (0.3 s before and after).
+fn synth_rested(dir: &Path, name: &str, extra: &[&str]) -> PathBuf {
+    let out = dir.join(name);
+    let cfg = config();
+    let mut args = vec![
+        "synth",
+        "--config",
+        cfg.to_str().expect("utf-8 path"),
+        "--q-init",
+        "-1.2,0.5",
+        "--bar-x",
+        "0.55",
+        "--duration",
+        "1.0",
+        "--weights",
+        "0.1,0.2,0.1,0.1,0.2,0.2,0.1",
+        "--nodes",
+        "30",
+        "--out",
+        out.to_str().expect("utf-8 path"),
+    ];
+    args.extend_from_slice(extra);
+    let o = rioc(&args);
+    assert!(o.status.success(), "synth failed: {}", stderr(&o));
+    out
+}
+
+/// Runs `identify` on `input` and returns the exit code, the report's only segment (as
+/// JSON) and stderr.
+fn identify(dir: &Path, input: &Path, extra: &[&str]) -> (Option<i32>, serde_json::Value, String) {
+    let report = dir.join(format!(
+        "{}.json",
+        input
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("report")
+    ));
+    let cfg = config();
+    let mut args = vec![
+        "identify",
+        "--config",
+        cfg.to_str().expect("utf-8"),
+        "--input",
+        input.to_str().expect("utf-8"),
+        "--nodes",
+        "30",
+        "--out",
+        report.to_str().expect("utf-8"),
+    ];
+    if !extra.contains(&"--bar-x") {
+        args.extend_from_slice(&["--bar-x", "0.55"]);
+    }
+    args.extend_from_slice(extra);
+    let o = rioc(&args);
+    let err = stderr(&o);
+    assert!(!err.contains("panicked"), "{err}");
+    let text = std::fs::read_to_string(&report).unwrap_or_else(|_| panic!("no report: {err}"));
+    let json: serde_json::Value = serde_json::from_str(&text).expect("report is JSON");
+    (o.status.code(), json["segments"][0].clone(), err)
+}
+
+fn lines(path: &Path) -> (String, Vec<String>) {
+    let text = std::fs::read_to_string(path).expect("csv");
+    let mut it = text.lines().map(str::to_string);
+    let header = it.next().expect("header");
+    (header, it.filter(|l| !l.is_empty()).collect())
+}
+
+fn write_lines(path: &Path, header: &str, rows: &[String]) {
+    std::fs::write(path, format!("{header}\n{}\n", rows.join("\n"))).expect("write csv");
+}
+
+#[test]
+fn rests_give_the_noise_and_the_movement_converges() {
+    let dir = scratch("rests");
+    for (seed, noise) in [("3", 0.3), ("4", 0.6)] {
+        let obs = synth_rested(
+            &dir,
+            &format!("rested{seed}.csv"),
+            &["--noise-deg", &noise.to_string(), "--seed", seed],
+        );
+        let (_, rows) = lines(&obs);
+        assert_eq!(rows.len(), 30 + 101 + 30, "0.3 s + 1 s + 0.3 s at 100 Hz");
+        let (code, seg, err) = identify(&dir, &obs, &[]);
+        assert_eq!(code, Some(0), "{err}");
+        assert_eq!(seg["status"], "converged", "{seg}");
+        assert_eq!(seg["noise_source"], "measured", "{seg}");
+        let measured: Vec<f64> = seg["noise_deg"]
+            .as_array()
+            .expect("noise_deg")
+            .iter()
+            .filter_map(|v| v.as_f64())
+            .collect();
+        assert_eq!(measured.len(), 2, "{seg}");
+        for m in &measured {
+            assert!(
+                (m / noise - 1.0).abs() < 0.3,
+                "noise {measured:?} for {noise} deg"
+            );
+        }
+        assert!(
+            seg["within_noise"].is_boolean() && seg["fit_ratio"].is_number(),
+            "{seg}"
+        );
+        // The rests are trimmed: the movement starts near 0.3 s and ends near 1.3 s.
+        let (start, end) = (
+            seg["start"].as_f64().unwrap_or(-1.0),
+            seg["end"].as_f64().unwrap_or(-1.0),
+        );
+        assert!(
+            (start - 0.3).abs() < 0.15 && (end - 1.3).abs() < 0.1,
+            "{start} {end}"
+        );
+        let reason = seg["reason"].as_str().unwrap_or("");
+        assert!(
+            reason.contains("rest before") && reason.contains("measured on"),
+            "{reason}"
+        );
+    }
+}
+
+#[test]
+fn movements_not_ending_at_rest_on_the_bar_are_rejected() {
+    let dir = scratch("reject");
+    let obs = synth_rested(&dir, "good.csv", &["--noise-deg", "0.3", "--seed", "5"]);
+    let (header, rows) = lines(&obs);
+    // Cut off halfway through the movement (rest before kept).
+    let cut = dir.join("cut.csv");
+    write_lines(&cut, &header, &rows[..30 + 50]);
+    // Played backwards: the same times, the angles in reverse order.
+    let back = dir.join("backwards.csv");
+    let split = |r: &String| {
+        r.split_once(',')
+            .map(|(t, q)| (t.to_string(), q.to_string()))
+    };
+    let parts: Vec<(String, String)> = rows.iter().filter_map(split).collect();
+    let reversed: Vec<String> = parts
+        .iter()
+        .zip(parts.iter().rev())
+        .map(|((t, _), (_, q))| format!("{t},{q}"))
+        .collect();
+    write_lines(&back, &header, &reversed);
+    // The same truncation and reversal without rests.
+    let bare = dir.join("bare.csv");
+    write_lines(&bare, &header, &rows[30..131]);
+    let bare_cut = dir.join("bare_cut.csv");
+    write_lines(&bare_cut, &header, &rows[30..80]);
+    let bare_back = dir.join("bare_back.csv");
+    write_lines(&bare_back, &header, &reversed[30..131]);
+    let cases: [(&Path, &[&str]); 6] = [
+        (&cut, &[]),
+        (&back, &[]),
+        (&obs, &["--bar-x", "0.5"]),
+        (&bare_cut, &["--noise-deg", "0.3"]),
+        (&bare_back, &[]),
+        (&bare, &["--bar-x", "0.58"]),
+    ];
+    for (input, extra) in cases {
+        let (code, seg, err) = identify(&dir, input, extra);
+        assert_eq!(code, Some(1), "{input:?} {extra:?}: {err}");
+        let status = seg["status"].as_str().unwrap_or("");
+        assert!(
+            status == "rejected" || status == "poor_fit",
+            "{input:?}: {seg}"
+        );
+        let reason = seg["reason"].as_str().unwrap_or("");
+        assert!(
+            reason.starts_with("pointing test") || reason.starts_with("at-rest test"),
+            "{input:?} {extra:?}: {reason}"
+        );
+        assert!(
+            reason.contains(" m from the bar") || reason.contains("rad/s"),
+            "{reason}"
+        );
+        assert!(err.contains("rejected"), "{err}");
+    }
+    // The complete movement without rests passes the tests.
+    let (code, seg, err) = identify(&dir, &bare, &["--noise-deg", "0.3"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(seg["status"], "converged");
+}
+
+#[test]
+fn without_rests_the_noise_comes_from_the_option_or_the_fit() {
+    let dir = scratch("norest");
+    let obs = synth_rested(
+        &dir,
+        "bare.csv",
+        &["--noise-deg", "0.3", "--seed", "6", "--rest", "0"],
+    );
+    let (code, seg, err) = identify(&dir, &obs, &["--noise-deg", "0.3"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(seg["noise_source"], "measured");
+    assert_eq!(seg["noise_deg"], serde_json::json!([0.3, 0.3]));
+    assert!(
+        seg["within_noise"].is_boolean(),
+        "within_noise reported: {seg}"
+    );
+    let reason = seg["reason"].as_str().unwrap_or("");
+    assert!(
+        reason.contains("within noise") && reason.contains("--noise-deg"),
+        "{reason}"
+    );
+
+    let (code, seg, err) = identify(&dir, &obs, &[]);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(seg["noise_source"], "fit_residual");
+    assert!(seg.get("within_noise").is_none_or(|v| v.is_null()), "{seg}");
+    let reason = seg["reason"].as_str().unwrap_or("");
+    assert!(reason.contains("warning: no measured noise"), "{reason}");
+}
+
+#[test]
+fn bad_noise_options_and_several_movements_are_input_errors() {
+    let dir = scratch("badnoise");
+    let obs = synth_rested(&dir, "obs.csv", &["--noise-deg", "0.3", "--seed", "7"]);
+    let cfg = config();
+    let cfg = cfg.to_str().expect("utf-8");
+    let input = obs.to_str().expect("utf-8");
+    let base = [
+        "identify", "--config", cfg, "--input", input, "--bar-x", "0.55",
+    ];
+    let with = |extra: &[&str]| -> Vec<String> {
+        base.iter().chain(extra).map(|s| s.to_string()).collect()
+    };
+    for (extra, needles) in [
+        (
+            &["--noise-deg", "0.1,0.2,0.3"][..],
+            &["--noise-deg", "1 or 2"][..],
+        ),
+        (&["--noise-deg", "-0.1"], &["--noise-deg", ">= 0"]),
+        (&["--model-tolerance-deg", "x"], &["--model-tolerance-deg"]),
+    ] {
+        let args = with(extra);
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = rioc(&refs);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {}", stderr(&o));
+        for n in needles {
+            assert!(stderr(&o).contains(n), "{extra:?}: {}", stderr(&o));
+        }
+    }
+    // A pointing movement followed by its return: two movements in one file.
+    let (header, rows) = lines(&obs);
+    let step = 0.01;
+    let t_last: f64 = rows
+        .last()
+        .and_then(|r| r.split(',').next())
+        .and_then(|t| t.parse().ok())
+        .expect("time");
+    let mut both = rows.clone();
+    for (k, r) in rows.iter().rev().enumerate() {
+        let q = r.split_once(',').map(|(_, q)| q).expect("row");
+        both.push(format!("{},{q}", t_last + step * (k + 1) as f64));
+    }
+    let two = dir.join("two.csv");
+    write_lines(&two, &header, &both);
+    let o = rioc(&[
+        "identify",
+        "--config",
+        cfg,
+        "--input",
+        two.to_str().expect("utf-8"),
+        "--bar-x",
+        "0.55",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("2 movements") && stderr(&o).contains("two.csv"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn help_lists_the_exit_codes() {
+    let o = rioc(&["identify", "--help"]);
+    let help = String::from_utf8_lossy(&o.stdout);
+    for needle in [
+        "Exit codes",
+        "0  every movement converged",
+        "1  any other status",
+        "2  usage or input error",
+        "--noise-deg",
+        "--model-tolerance-deg",
+    ] {
+        assert!(help.contains(needle), "help lacks `{needle}`:\n{help}");
+    }
 }

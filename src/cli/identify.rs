@@ -175,7 +175,11 @@ pub fn examine_file(
 }
 
 /// The grid may be at most [`MAX_NODES_PER_SAMPLE`] times finer than the movement's samples.
-pub fn check_nodes(settings: &IocSettings, movement: &Observation, path: &Path) -> anyhow::Result<()> {
+pub fn check_nodes(
+    settings: &IocSettings,
+    movement: &Observation,
+    path: &Path,
+) -> anyhow::Result<()> {
     let max_nodes = MAX_NODES_PER_SAMPLE * movement.t.len();
     if settings.nodes > max_nodes {
         bail!(

@@ -190,7 +190,10 @@ pub fn examine(
             (Some(n), NoiseOrigin::Rests(samples))
         }
         (None, Some(n)) => {
-            notes.push(format!("noise {:.3}, {:.3} deg from --noise-deg", n[0], n[1]));
+            notes.push(format!(
+                "noise {:.3}, {:.3} deg from --noise-deg",
+                n[0], n[1]
+            ));
             (Some(n), NoiseOrigin::Given)
         }
         (None, None) => (None, NoiseOrigin::None),
@@ -291,7 +294,9 @@ fn rest_noise(
             continue;
         }
         let m = mean(&obs.q[range.clone()]);
-        let shift = t.last().map_or(0.0, |&prev| prev + step - obs.t[range.start]);
+        let shift = t
+            .last()
+            .map_or(0.0, |&prev| prev + step - obs.t[range.start]);
         for i in range {
             t.push(obs.t[i] + shift);
             q.push([obs.q[i][0] - m[0], obs.q[i][1] - m[1]]);
@@ -470,17 +475,27 @@ mod tests {
         let mut obs = crate::cli::synth::with_rests(&m, 0.5, 100.0).expect("rests");
         let sigma = 0.4f64.to_radians();
         synth::add_noise(&mut obs.q, sigma, 5).expect("noise");
-        let e = examine(&obs, target(&cfg), &SegmenterSettings::default(), Some([9.0; 2]))
-            .expect("one movement");
+        let e = examine(
+            &obs,
+            target(&cfg),
+            &SegmenterSettings::default(),
+            Some([9.0; 2]),
+        )
+        .expect("one movement");
         assert!(e.rejection.is_none(), "{:?}", e.rejection);
         let noise = e.noise_deg.expect("measured");
         assert!(matches!(e.noise_origin, NoiseOrigin::Rests(n) if n >= 60));
-        assert!(noise.iter().all(|v| (v / 0.4 - 1.0).abs() < 0.25), "{noise:?}");
+        assert!(
+            noise.iter().all(|v| (v / 0.4 - 1.0).abs() < 0.25),
+            "{noise:?}"
+        );
         let rest = e.rest_before.expect("rest before");
         assert!(rest.samples >= 30, "{rest:?}");
         assert_eq!(e.movement.q[0], rest.mean);
         // Within a few noise standard errors of the true start posture.
-        let err = (0..2).map(|j| (rest.mean[j] - spec.q_init[j]).abs()).fold(0.0, f64::max);
+        let err = (0..2)
+            .map(|j| (rest.mean[j] - spec.q_init[j]).abs())
+            .fold(0.0, f64::max);
         assert!(err < 4.0 * sigma / (rest.samples as f64).sqrt(), "{err}");
         assert!(e.rest_after_samples >= 30);
     }

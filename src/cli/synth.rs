@@ -118,7 +118,10 @@ pub fn with_rests(
     };
     let n = (rest_s * rate_hz).round();
     if n > synth::MAX_SAMPLES as f64 {
-        bail!("--rest {rest_s} s at {rate_hz} Hz: more than {} samples", synth::MAX_SAMPLES);
+        bail!(
+            "--rest {rest_s} s at {rate_hz} Hz: more than {} samples",
+            synth::MAX_SAMPLES
+        );
     }
     let n = n as usize;
     let step = 1.0 / rate_hz;
@@ -129,7 +132,8 @@ pub fn with_rests(
     };
     obs.t.extend(movement.t.iter().map(|t| t + lead));
     obs.q.extend_from_slice(&movement.q);
-    obs.t.extend((1..=n).map(|k| lead + t_end + k as f64 * step));
+    obs.t
+        .extend((1..=n).map(|k| lead + t_end + k as f64 * step));
     obs.q.extend(std::iter::repeat_n(last, n));
     Ok(obs)
 }
