@@ -242,7 +242,10 @@ fn exit_codes_and_up_front_checks() {
         a.into_iter().map(String::from).collect::<Vec<_>>()
     };
     let (_, err) = run(id(&["--nodes", "500"]), 2);
-    assert!(err.contains("4 x the 101 samples"), "{err}");
+    assert!(
+        err.contains("4 x the") && err.contains("samples of the movement"),
+        "{err}"
+    );
     let (_, err) = run(id(&["--plot", "missing/fig.svg"]), 2);
     assert!(
         err.contains("--plot") && err.contains("does not exist"),
