@@ -140,7 +140,7 @@ pub fn examine(
             }
             let end = obs.t.partition_point(|&t| t <= s.end).saturating_sub(1);
             if s.pointing.is_some() && obs.t[last] - s.end >= settings.min_rest {
-                off = end.max(on + 1);
+                off = end.max(on + 1).min(last);
                 came_to_rest = true;
             }
         }
@@ -349,8 +349,8 @@ fn end_fit(obs: &Observation, settings: &SegmenterSettings) -> EndFit {
         let x = obs.t[i] - t_last;
         let phi = Vector3::new(1.0, x, x * x);
         xtx += phi * phi.transpose();
-        for j in 0..2 {
-            xty[j] += phi * obs.q[i][j];
+        for (acc, q) in xty.iter_mut().zip(obs.q[i]) {
+            *acc += phi * q;
         }
     }
     match xtx.try_inverse() {
