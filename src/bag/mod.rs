@@ -16,11 +16,13 @@ pub mod qos;
 pub mod read;
 pub mod scan;
 pub mod source;
+pub mod type_hash;
 pub mod writer;
 
 pub use qos::Qos;
 pub use read::{list_topics, read_joint_states, read_messages, read_raw, BagRead, RawMessage};
 pub use scan::{Damage, DamageKind};
+pub use type_hash::{type_hash, TypeHashError};
 pub use writer::{BagWriter, Channel};
 
 use std::path::{Path, PathBuf};
