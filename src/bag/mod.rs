@@ -12,6 +12,7 @@
 //! with the full definition text, `cdr` channels with `offered_qos_profiles`, zstd chunks,
 //! statistics and summary.
 
+pub mod metadata;
 pub mod qos;
 pub mod read;
 pub mod scan;
@@ -23,7 +24,7 @@ pub use qos::Qos;
 pub use read::{list_topics, read_joint_states, read_messages, read_raw, BagRead, RawMessage};
 pub use scan::{Damage, DamageKind};
 pub use type_hash::{type_hash, TypeHashError};
-pub use writer::{BagWriter, Channel};
+pub use writer::{check_bag_folder, is_mcap_path, BagWriter, Channel};
 
 use std::path::{Path, PathBuf};
 

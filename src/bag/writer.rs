@@ -1,9 +1,15 @@
 //! [`BagWriter`]: rosbag2-compatible MCAP output (what `ros2 bag record` with the mcap
 //! storage writes): profile `ros2`, one `ros2msg` schema per type with its full definition,
 //! `cdr` channels carrying `offered_qos_profiles`, zstd-compressed chunks, message indexes,
-//! statistics and a summary section.
+//! statistics and a summary section. Jazzy's additions are written too: each channel's
+//! `topic_type_hash` (REP-2011) and the bag information as a `rosbag2` metadata record.
+//!
+//! [`BagWriter::create_bag`] picks the layout from the path: a path ending in `.mcap` is one
+//! MCAP file; any other path is a rosbag2 folder holding `metadata.yaml` (version 9) and the
+//! MCAP file `<folder name>_0.mcap`.
 
-use super::{BagError, Qos};
+use super::metadata::{self, BagSummary, TopicRecord};
+use super::{type_hash, BagError, Qos};
 use crate::msgs::{encode, RosMessage};
 use mcap::records::MessageHeader;
 use mcap::{Compression, WriteOptions, Writer};
@@ -45,6 +51,11 @@ pub struct BagWriter {
     schemas: HashMap<&'static str, u16>,
     topics: HashMap<String, (u16, &'static str)>,
     sequences: HashMap<u16, u32>,
+    /// The bag folder, when writing one (see [`BagWriter::create_bag`]).
+    folder: Option<PathBuf>,
+    /// Per channel id: the topic as the metadata lists it.
+    records: BTreeMap<u16, TopicRecord>,
+    span: Option<(u64, u64)>,
 }
 
 impl BagWriter {
@@ -66,7 +77,24 @@ impl BagWriter {
             schemas: HashMap::new(),
             topics: HashMap::new(),
             sequences: HashMap::new(),
+            folder: None,
+            records: BTreeMap::new(),
+            span: None,
         })
+    }
+
+    /// A recording at `path`: one MCAP file if the path ends in `.mcap`, otherwise a rosbag2
+    /// folder (created; it must not exist yet, or be empty) with `metadata.yaml` and
+    /// `<folder name>_0.mcap`.
+    pub fn create_bag(path: &Path) -> Result<Self, BagError> {
+        if is_mcap_path(path) {
+            return Self::create(path);
+        }
+        check_bag_folder(path)?;
+        std::fs::create_dir_all(path).map_err(|e| BagError::io(path, e))?;
+        let mut writer = Self::create(&path.join(mcap_name(path)))?;
+        writer.folder = Some(path.to_path_buf());
+        Ok(writer)
     }
 
     fn fail(path: &Path, e: impl std::fmt::Display) -> BagError {
@@ -119,15 +147,29 @@ impl BagWriter {
                 id
             }
         };
-        let metadata = BTreeMap::from([(
-            "offered_qos_profiles".to_string(),
-            Qos::to_rosbag2_yaml(&[qos]),
-        )]);
+        let hash = type_hash::<T>().map_err(|e| Self::fail(&self.path, e))?;
+        let metadata = BTreeMap::from([
+            (
+                "offered_qos_profiles".to_string(),
+                Qos::to_rosbag2_yaml(&[qos]),
+            ),
+            ("topic_type_hash".to_string(), hash.clone()),
+        ]);
         let id = self
             .writer
             .add_channel(schema_id, topic, "cdr", &metadata)
             .map_err(|e| Self::fail(&self.path, e))?;
         self.topics.insert(topic.to_string(), (id, T::TYPE_NAME));
+        self.records.insert(
+            id,
+            TopicRecord {
+                name: topic.to_string(),
+                type_name: T::TYPE_NAME.to_string(),
+                qos,
+                type_hash: hash,
+                message_count: 0,
+            },
+        );
         Ok(Channel {
             id,
             _type: PhantomData,
@@ -152,6 +194,17 @@ impl BagWriter {
         log_time_ns: u64,
         data: &[u8],
     ) -> Result<(), BagError> {
+        let Some(record) = self.records.get_mut(&channel_id) else {
+            return Err(Self::fail(
+                &self.path,
+                format!("no channel with id {channel_id}"),
+            ));
+        };
+        record.message_count += 1;
+        self.span = Some(match self.span {
+            None => (log_time_ns, log_time_ns),
+            Some((a, b)) => (a.min(log_time_ns), b.max(log_time_ns)),
+        });
         let sequence = self.sequences.entry(channel_id).or_insert(0);
         *sequence = sequence.wrapping_add(1);
         let header = MessageHeader {
@@ -165,8 +218,32 @@ impl BagWriter {
             .map_err(|e| Self::fail(&self.path, e))
     }
 
-    /// Writes the summary and footer and flushes the file to disk.
+    /// What the bag holds so far (as its metadata lists it).
+    pub fn summary(&self) -> BagSummary {
+        BagSummary {
+            file_name: self
+                .path
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+            topics: self.records.values().cloned().collect(),
+            span: self.span,
+        }
+    }
+
+    /// Writes the bag information record, the summary and footer, flushes the file to disk
+    /// and, for a bag folder, writes its `metadata.yaml`.
     pub fn finish(mut self) -> Result<(), BagError> {
+        let summary = self.summary();
+        let serialized =
+            metadata::serialized_metadata(&summary).map_err(|e| Self::fail(&self.path, e))?;
+        let record = mcap::records::Metadata {
+            name: "rosbag2".into(),
+            metadata: BTreeMap::from([("serialized_metadata".to_string(), serialized)]),
+        };
+        self.writer
+            .write_metadata(&record)
+            .map_err(|e| Self::fail(&self.path, e))?;
         self.writer
             .finish()
             .map_err(|e| Self::fail(&self.path, e))?;
@@ -175,6 +252,59 @@ impl BagWriter {
         let file = buffered
             .into_inner()
             .map_err(|e| Self::fail(&path, e.error()))?;
-        file.sync_all().map_err(|e| BagError::io(&path, e))
+        file.sync_all().map_err(|e| BagError::io(&path, e))?;
+        if let Some(dir) = &self.folder {
+            let yaml = metadata::metadata_yaml(&summary).map_err(|e| Self::fail(dir, e))?;
+            let yaml_path = dir.join("metadata.yaml");
+            std::fs::write(&yaml_path, yaml).map_err(|e| BagError::io(&yaml_path, e))?;
+        }
+        Ok(())
     }
+}
+
+/// Whether a recording path names one MCAP file (ends in `.mcap`) rather than a bag folder.
+pub fn is_mcap_path(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("mcap"))
+}
+
+fn mcap_name(folder: &Path) -> String {
+    let stem = folder
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .filter(|n| !n.is_empty() && n != "." && n != "..")
+        .unwrap_or_else(|| "rosbag2".into());
+    format!("{stem}_0.mcap")
+}
+
+/// Checks that a bag folder can be created at `path` (as `ros2 bag record` does, an existing
+/// folder is refused unless it is empty), before any work.
+pub fn check_bag_folder(path: &Path) -> Result<(), BagError> {
+    let fail = |detail: &str| BagError::Write {
+        path: path.to_path_buf(),
+        detail: detail.to_string(),
+    };
+    if path.is_file() {
+        return Err(fail(
+            "exists and is a file (a bag folder is written at a path not ending in .mcap)",
+        ));
+    }
+    if path.is_dir() {
+        let mut entries = std::fs::read_dir(path).map_err(|e| BagError::io(path, e))?;
+        if entries.next().is_some() {
+            return Err(fail("the bag folder exists and is not empty"));
+        }
+        return Ok(());
+    }
+    let parent = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    if !parent.is_dir() {
+        return Err(fail(&format!(
+            "its parent folder {} does not exist",
+            parent.display()
+        )));
+    }
+    Ok(())
 }

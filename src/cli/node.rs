@@ -36,8 +36,9 @@ pub struct ReplayArgs {
     /// Write the identification report (JSON, one entry per segment) here.
     #[arg(long)]
     pub report: Option<PathBuf>,
-    /// Record the inputs and the outputs (CostWeights, JointTrajectory, diagnostics) as a
-    /// rosbag2 MCAP file.
+    /// Record the inputs and the outputs (CostWeights, JointTrajectory, diagnostics): a path
+    /// ending in .mcap is one MCAP file, any other path a rosbag2 folder (metadata.yaml
+    /// version 9 and the MCAP file), readable by `ros2 bag` and `rosbags`.
     #[arg(long)]
     pub record: Option<PathBuf>,
     /// Draw one SVG per identified segment into this folder.
@@ -107,10 +108,13 @@ pub fn run_node(args: &NodeArgs) -> anyhow::Result<()> {
 /// configured joints, or when the bag is damaged (the messages before the damage are
 /// replayed and reported). Rejected (non-pointing) segments do not count against it.
 pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<Finish> {
-    for (option, path) in [("--report", &args.report), ("--record", &args.record)] {
-        if let Some(p) = path {
-            check_output_file(option, p)?;
-        }
+    if let Some(p) = &args.report {
+        check_output_file("--report", p)?;
+    }
+    match &args.record {
+        Some(p) if crate::bag::is_mcap_path(p) => check_output_file("--record", p)?,
+        Some(p) => crate::bag::check_bag_folder(p).map_err(|e| anyhow::anyhow!("--record {e}"))?,
+        None => {}
     }
     if let Some(dir) = &args.plot {
         check_output_dir("--plot", dir)?;

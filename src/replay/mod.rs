@@ -32,7 +32,8 @@ pub enum ReplayError {
 #[derive(Debug, Clone)]
 pub struct ReplayOptions {
     pub topic: String,
-    /// Record inputs and outputs into this MCAP file.
+    /// Record inputs and outputs here: one MCAP file if the path ends in `.mcap`, else a
+    /// rosbag2 folder (metadata.yaml and the MCAP file).
     pub record: Option<PathBuf>,
     /// Output topic names (resolved, as the node would publish them).
     pub cost_weights_topic: String,
@@ -97,7 +98,7 @@ struct Recorder {
 
 impl Recorder {
     fn create(path: &Path, opts: &ReplayOptions) -> Result<Self, BagError> {
-        let mut writer = BagWriter::create(path)?;
+        let mut writer = BagWriter::create_bag(path)?;
         let input = writer.add_channel_with_qos::<JointState>(&opts.topic, Qos::sensor_data(10))?;
         let weights = writer
             .add_channel_with_qos::<CostWeights>(&opts.cost_weights_topic, Qos::latched(100))?;
