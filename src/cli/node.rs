@@ -60,9 +60,11 @@ pub struct PlayArgs {
     /// Speed factor: 2 plays twice as fast as recorded.
     #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub rate: f64,
-    /// The sensor_msgs/JointState topic to publish (same name on DDS).
-    #[arg(long, default_value = "/joint_states")]
-    pub topic: String,
+    /// Play only this topic (repeatable); without it, every topic whose type rioc knows
+    /// (JointState, CostWeights, JointTrajectory, DiagnosticArray; the others are listed as
+    /// skipped). Names as recorded, also on DDS.
+    #[arg(long)]
+    pub topic: Vec<String>,
     /// Wait up to this many seconds for a subscriber before starting.
     #[arg(long, default_value_t = 5.0, allow_hyphen_values = true)]
     pub wait: f64,
@@ -255,23 +257,34 @@ pub fn run_play(args: &PlayArgs) -> anyhow::Result<()> {
     if !(args.wait.is_finite() && args.wait >= 0.0) {
         anyhow::bail!("--wait {}: must be a number of seconds >= 0", args.wait);
     }
-    let s = crate::replay::play::play(
-        &args.bag,
-        &args.topic,
-        args.rate,
-        domain,
-        std::time::Duration::from_secs_f64(args.wait),
-    )?;
+    let opts = crate::replay::play::PlayOptions {
+        topics: args.topic.clone(),
+        rate: args.rate,
+        domain_id: domain,
+        wait: std::time::Duration::from_secs_f64(args.wait),
+    };
+    let s = crate::replay::play::play(&args.bag, &opts)?;
+    for (topic, type_name, why) in &s.skipped {
+        println!("skipped {topic} ({type_name}): {why}");
+    }
+    for t in &s.topics {
+        println!(
+            "published {} messages on {} ({}){}",
+            t.published,
+            t.topic,
+            t.type_name,
+            if t.failed > 0 {
+                format!(", {} failed", t.failed)
+            } else {
+                String::new()
+            }
+        );
+    }
     println!(
-        "published {} messages on {} in {:.2} s{}",
-        s.published,
-        args.topic,
-        s.duration_s,
-        if s.failed > 0 {
-            format!(" ({} failed)", s.failed)
-        } else {
-            String::new()
-        }
+        "published {} messages on {} topics in {:.2} s",
+        s.published(),
+        s.topics.len(),
+        s.duration_s
     );
     Ok(())
 }
