@@ -60,8 +60,8 @@ fn replay_records_a_rosbag2_folder_that_rosbags_reads() {
     assert!(folder.join("recording_0.mcap").is_file());
 
     // Our reader reads the folder back; counts from independent sources.
-    let input = read_joint_states(&repo().join("bags/pointing.mcap"), "/joint_states")
-        .expect("input bag");
+    let input =
+        read_joint_states(&repo().join("bags/pointing.mcap"), "/joint_states").expect("input bag");
     let states = read_joint_states(&folder, "/joint_states").expect("joint states");
     assert_eq!(states.messages, input.messages);
     let report: Value =

@@ -22,7 +22,11 @@ fn python() -> PathBuf {
 
 fn compiles(name: &str, source: &str) {
     let out = Command::new(python())
-        .args(["-c", "import sys; compile(sys.stdin.read(), sys.argv[1], 'exec')", name])
+        .args([
+            "-c",
+            "import sys; compile(sys.stdin.read(), sys.argv[1], 'exec')",
+            name,
+        ])
         .stdin(std::process::Stdio::piped())
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
@@ -59,7 +63,12 @@ fn rclpy_consumer_and_readme_example_compile() {
         .and_then(|b| b.split("```").next())
         .expect("python block in the section");
     assert!(block.lines().count() <= 25, "README example too long");
-    for needed in ["CostWeights", "SubjectWeights", "TRANSIENT_LOCAL", "rioc/cost_weights"] {
+    for needed in [
+        "CostWeights",
+        "SubjectWeights",
+        "TRANSIENT_LOCAL",
+        "rioc/cost_weights",
+    ] {
         assert!(block.contains(needed), "README example lacks {needed}");
     }
     compiles("README example", block);
@@ -112,7 +121,10 @@ fn foxglove_layout_plots_the_node_topics() {
                 assert_eq!(p["label"].as_str(), Some(names[i]), "{id} index {i}");
             }
         }
-        if paths.iter().any(|p| p["value"].as_str().is_some_and(|v| v.contains(".weights["))) {
+        if paths
+            .iter()
+            .any(|p| p["value"].as_str().is_some_and(|v| v.contains(".weights[")))
+        {
             assert_eq!(paths.len(), names.len(), "{id}: one line per weight");
             weight_plots += 1;
         }

@@ -180,7 +180,11 @@ fn bag_info(summary: &BagSummary) -> BagInfo<'_> {
             },
             message_count: count,
         }],
-        custom_data: [("recorded_by", concat!("rioc ", env!("CARGO_PKG_VERSION")).into())].into(),
+        custom_data: [(
+            "recorded_by",
+            concat!("rioc ", env!("CARGO_PKG_VERSION")).into(),
+        )]
+        .into(),
         // The message definitions and type hashes are those of ROS 2 Jazzy.
         ros_distro: "jazzy",
     }

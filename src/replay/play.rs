@@ -1,8 +1,9 @@
 //! `rioc play`: publishes a bag's topics onto DDS at their recorded timing, as
 //! `ros2 bag play` does: every topic whose type rioc knows (`sensor_msgs/JointState`,
 //! `rioc_msgs/CostWeights`, `trajectory_msgs/JointTrajectory`,
-//! `diagnostic_msgs/DiagnosticArray`), each with the QoS its publisher offered when recorded
-//! (reliable when none was stored); the others are listed as skipped.
+//! `diagnostic_msgs/DiagnosticArray`), each with the durability and depth its publisher
+//! offered when recorded, always reliable (which every reader matches); the others are
+//! listed as skipped.
 
 use crate::bag::{self, Qos, TopicInfo};
 use crate::msgs::{
@@ -10,8 +11,8 @@ use crate::msgs::{
 };
 use crate::ros::NodeError;
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
-use ros2_client::{Context, ContextOptions, Name, Node, NodeName, NodeOptions, Publisher};
 use ros2_client::QosProfile;
+use ros2_client::{Context, ContextOptions, Name, Node, NodeName, NodeOptions, Publisher};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -79,12 +80,10 @@ pub const KNOWN_TYPES: [&str; 4] = [
 
 fn qos_profile(recorded: &[Qos]) -> QosProfile {
     let q = recorded.first().copied().unwrap_or_default();
-    let reliability = if q.reliable {
-        Reliability::Reliable {
-            when_full: WhenFull::DEFAULT,
-        }
-    } else {
-        Reliability::BestEffort
+    // Always reliable: a reliable writer matches reliable and best-effort readers alike, so
+    // a stream recorded from a best-effort sensor still reaches a reliable subscriber.
+    let reliability = Reliability::Reliable {
+        when_full: WhenFull::DEFAULT,
     };
     let durability = if q.transient_local {
         Durability::TransientLocal
@@ -160,7 +159,10 @@ pub fn play(bag_path: &Path, opts: &PlayOptions) -> Result<PlaySummary, NodeErro
     let all = bag::list_topics(bag_path)
         .map_err(|e| NodeError::Settings(format!("reading the bag: {e}")))?;
     for wanted in &opts.topics {
-        if !all.iter().any(|t| bag::scan::topic_matches(wanted, &t.topic)) {
+        if !all
+            .iter()
+            .any(|t| bag::scan::topic_matches(wanted, &t.topic))
+        {
             let present: Vec<&str> = all.iter().map(|t| t.topic.as_str()).collect();
             return Err(NodeError::Settings(format!(
                 "--topic {wanted}: not in the bag (topics: {})",
