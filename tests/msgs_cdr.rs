@@ -8,7 +8,8 @@ use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rioc::msgs::{
     decode, encode, CostWeights, DiagnosticArray, DiagnosticStatus, Duration, Header, JointSample,
-    JointState, JointTrajectory, JointTrajectoryPoint, KeyValue, MsgError, RosMessage, Time,
+    JointState, JointTrajectory, JointTrajectoryPoint, KeyValue, MsgError, RosMessage,
+    SubjectWeights, Time,
 };
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -174,6 +175,29 @@ fn cost_weights(rng: &mut StdRng) -> CostWeights {
     }
 }
 
+fn subject_weights(rng: &mut StdRng) -> SubjectWeights {
+    let n = rng.random_range(0..4);
+    let excluded = rng.random_range(0..3);
+    SubjectWeights {
+        header: header(rng),
+        estimate_id: rng.random(),
+        movements_used: rng.random_range(0..20),
+        used_segment_ids: (0..n).map(|_| rng.random()).collect(),
+        excluded_segment_ids: (0..excluded).map(|_| rng.random()).collect(),
+        excluded_reasons: strings(rng, excluded),
+        cost_names: strings(rng, n),
+        weights: floats(rng, n),
+        weight_std: floats(rng, n),
+        covariance: floats(rng, n * n),
+        singular_values: some_floats(rng, 4),
+        condition: float(rng),
+        last_segment_id: rng.random(),
+        last_consistency_statistic: float(rng),
+        last_consistency_p_value: float(rng),
+        last_consistent: rng.random(),
+    }
+}
+
 fn case<T: RosMessage>(msg: &T) -> Value {
     json!({
         "type": T::TYPE_NAME,
@@ -192,6 +216,7 @@ fn rust_bytes_decode_and_reencode_in_python() {
         case(&JointTrajectory::default()),
         case(&DiagnosticArray::default()),
         case(&CostWeights::default()),
+        case(&SubjectWeights::default()),
     ];
     cases.push(case(&JointState {
         header: Header::new(
@@ -211,6 +236,7 @@ fn rust_bytes_decode_and_reencode_in_python() {
         cases.push(case(&trajectory(&mut rng)));
         cases.push(case(&diagnostics(&mut rng)));
         cases.push(case(&cost_weights(&mut rng)));
+        cases.push(case(&subject_weights(&mut rng)));
         cases.push(case(&header(&mut rng)));
         cases.push(case(&time(&mut rng)));
     }
@@ -243,7 +269,7 @@ fn python_bytes_decode_in_rust() {
     let doc: Value =
         serde_json::from_str(&std::fs::read_to_string(&path).expect("read")).expect("json");
     let cases = doc["cases"].as_array().expect("cases");
-    assert_eq!(cases.len(), 40);
+    assert_eq!(cases.len(), 48);
     for c in cases {
         let raw = unhex(c["cdr_hex"].as_str().expect("hex"));
         let v = &c["value"];
@@ -252,6 +278,7 @@ fn python_bytes_decode_in_rust() {
             JointTrajectory::TYPE_NAME => check_python_case::<JointTrajectory>(&raw, v),
             DiagnosticArray::TYPE_NAME => check_python_case::<DiagnosticArray>(&raw, v),
             CostWeights::TYPE_NAME => check_python_case::<CostWeights>(&raw, v),
+            SubjectWeights::TYPE_NAME => check_python_case::<SubjectWeights>(&raw, v),
             Header::TYPE_NAME => check_python_case::<Header>(&raw, v),
             other => panic!("unexpected type {other}"),
         }
@@ -313,11 +340,13 @@ fn mutated_cdr_never_panics() {
         let cw = encode(&cost_weights(&mut rng)).expect("encodable");
         let tr = encode(&trajectory(&mut rng)).expect("encodable");
         let da = encode(&diagnostics(&mut rng)).expect("encodable");
+        let sw = encode(&subject_weights(&mut rng)).expect("encodable");
         for (ok, err) in [
             mutate_and_decode::<JointState>(&mut rng, &js, 500),
             mutate_and_decode::<CostWeights>(&mut rng, &cw, 500),
             mutate_and_decode::<JointTrajectory>(&mut rng, &tr, 500),
             mutate_and_decode::<DiagnosticArray>(&mut rng, &da, 500),
+            mutate_and_decode::<SubjectWeights>(&mut rng, &sw, 500),
         ] {
             totals = (totals.0 + ok, totals.1 + err);
         }

@@ -8,6 +8,7 @@ find_package(std_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/CostWeights.msg"
+  "msg/SubjectWeights.msg"
   DEPENDENCIES builtin_interfaces std_msgs
 )
 

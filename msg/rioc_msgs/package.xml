@@ -3,7 +3,7 @@
 <package format="3">
   <name>rioc_msgs</name>
   <version>0.1.0</version>
-  <description>Messages of the rioc node: cost weights identified by Riemannian inverse optimal control.</description>
+  <description>Messages of the rioc node: cost weights identified by Riemannian inverse optimal control, per movement (CostWeights) and pooled per person (SubjectWeights).</description>
   <maintainer email="rioc@example.org">rioc developers</maintainer>
   <license>MIT OR Apache-2.0</license>
 

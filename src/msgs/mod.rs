@@ -15,6 +15,7 @@ pub mod cdr;
 pub mod cost_weights;
 pub mod sample;
 pub mod standard;
+pub mod subject_weights;
 
 pub use builtin::{Duration, Header, Time, TimeError};
 pub use cdr::{decode, encode, MsgError};
@@ -23,6 +24,7 @@ pub use sample::{JointSample, SampleError};
 pub use standard::{
     DiagnosticArray, DiagnosticStatus, JointState, JointTrajectory, JointTrajectoryPoint, KeyValue,
 };
+pub use subject_weights::SubjectWeights;
 
 use serde::{de::DeserializeOwned, Serialize};
 

@@ -32,6 +32,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 REPO = Path(__file__).resolve().parents[2]
 COST_WEIGHTS_MSG = REPO / "msg" / "rioc_msgs" / "msg" / "CostWeights.msg"
+SUBJECT_WEIGHTS_MSG = REPO / "msg" / "rioc_msgs" / "msg" / "SubjectWeights.msg"
 FLOAT_TYPES = {"float32", "float64"}
 INT_TYPES = {"byte", "char", "int8", "uint8", "int16", "uint16", "int32", "uint32",
              "int64", "uint64"}
@@ -40,6 +41,8 @@ INT_TYPES = {"byte", "char", "int8", "uint8", "int16", "uint16", "int32", "uint3
 def typestore():
     store = get_typestore(Stores.ROS2_JAZZY)
     store.register(get_types_from_msg(COST_WEIGHTS_MSG.read_text(), "rioc_msgs/msg/CostWeights"))
+    store.register(get_types_from_msg(SUBJECT_WEIGHTS_MSG.read_text(),
+                                      "rioc_msgs/msg/SubjectWeights"))
     return store
 
 
@@ -218,6 +221,20 @@ def make_value(rng, typename):
                 "method": rng.choice(["rioc", "bilevel"]), "singular_values": rnd_floats(rng),
                 "noise_deg": rnd_floats(rng), "within_noise": rng.random() < 0.5,
                 "fit_ratio": rnd_float(rng)}
+    if typename == "rioc_msgs/msg/SubjectWeights":
+        excluded = rng.randint(0, 3)
+        return {"header": rnd_header(rng), "estimate_id": rng.randint(0, 2**32 - 1),
+                "movements_used": rng.randint(0, 20),
+                "used_segment_ids": [rng.randint(0, 2**32 - 1) for _ in range(n)],
+                "excluded_segment_ids": [rng.randint(0, 2**32 - 1) for _ in range(excluded)],
+                "excluded_reasons": [rnd_str(rng) for _ in range(excluded)],
+                "cost_names": [rnd_str(rng) for _ in range(n)], "weights": rnd_floats(rng, n),
+                "weight_std": rnd_floats(rng, n), "covariance": rnd_floats(rng, n * n),
+                "singular_values": rnd_floats(rng), "condition": rnd_float(rng),
+                "last_segment_id": rng.randint(0, 2**32 - 1),
+                "last_consistency_statistic": rnd_float(rng),
+                "last_consistency_p_value": rnd_float(rng),
+                "last_consistent": rng.random() < 0.5}
     if typename == "std_msgs/msg/Header":
         return rnd_header(rng)
     raise ValueError(typename)
@@ -225,7 +242,7 @@ def make_value(rng, typename):
 
 MAKE_TYPES = ["sensor_msgs/msg/JointState", "trajectory_msgs/msg/JointTrajectory",
               "diagnostic_msgs/msg/DiagnosticArray", "rioc_msgs/msg/CostWeights",
-              "std_msgs/msg/Header"]
+              "rioc_msgs/msg/SubjectWeights", "std_msgs/msg/Header"]
 
 
 def make(out_path):
