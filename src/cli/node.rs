@@ -6,7 +6,7 @@ use crate::pipeline::{IocIdentifier, Pipeline};
 use crate::replay::{replay, summary_table, ReplayOptions, ReplayOutcome};
 use crate::report::SegmentStatus;
 use crate::report::{Report, RunInfo};
-use crate::ros::{parse_ros_args, RosArgs};
+use crate::ros::{parse_ros_args, Endpoint, RosArgs};
 use anyhow::Context as _;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -25,14 +25,15 @@ pub struct NodeArgs {
     pub ros_args: Vec<String>,
 }
 
-/// `rioc replay BAG [--topic T] [--report FILE] [--record FILE] [--plot DIR]`
+/// `rioc replay BAG [--topic T] [--report FILE] [--record FILE] [--plot DIR] [--ros-args ...]`
 #[derive(Debug, Clone, clap::Args)]
 pub struct ReplayArgs {
     /// A rosbag2 `.mcap` file or a bag folder with metadata.yaml.
     pub bag: PathBuf,
-    /// The sensor_msgs/JointState topic to replay.
-    #[arg(long, default_value = "/joint_states")]
-    pub topic: String,
+    /// The sensor_msgs/JointState topic to replay; default: `joint_states` resolved as the
+    /// node resolves it (`/joint_states`, `/left/joint_states` with `-r __ns:=/left`).
+    #[arg(long)]
+    pub topic: Option<String>,
     /// Write the identification report (JSON, one entry per segment) here.
     #[arg(long)]
     pub report: Option<PathBuf>,
@@ -49,9 +50,13 @@ pub struct ReplayArgs {
     /// Override one parameter, NAME:=VALUE (as `-p` of `rioc node`), repeatable.
     #[arg(short = 'p', long = "param", value_name = "NAME:=VALUE")]
     pub params: Vec<String>,
+    /// ROS 2 arguments, last: `--ros-args` followed by -p, --params-file, -r (names and the
+    /// recorded output topics resolve as in `rioc node`).
+    #[arg(trailing_var_arg = true, allow_hyphen_values = true, num_args = 0..)]
+    pub ros_args: Vec<String>,
 }
 
-/// `rioc play BAG [--rate R] [--topic T]`
+/// `rioc play BAG [--rate R] [--topic T] [--ros-args ...]`
 #[derive(Debug, Clone, clap::Args)]
 pub struct PlayArgs {
     /// A rosbag2 `.mcap` file or a bag folder with metadata.yaml.
@@ -59,12 +64,45 @@ pub struct PlayArgs {
     /// Speed factor: 2 plays twice as fast as recorded.
     #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub rate: f64,
-    /// The sensor_msgs/JointState topic to publish (same name on DDS).
-    #[arg(long, default_value = "/joint_states")]
-    pub topic: String,
+    /// The sensor_msgs/JointState topic to publish (same name on DDS); default:
+    /// `joint_states` resolved with the ROS arguments (`/left/joint_states` with
+    /// `-r __ns:=/left`).
+    #[arg(long)]
+    pub topic: Option<String>,
     /// Wait up to this many seconds for a subscriber before starting.
     #[arg(long, default_value_t = 5.0, allow_hyphen_values = true)]
     pub wait: f64,
+    /// ROS 2 arguments, last: `--ros-args -r __ns:=/left -r joint_states:=...`.
+    #[arg(trailing_var_arg = true, allow_hyphen_values = true, num_args = 0..)]
+    pub ros_args: Vec<String>,
+}
+
+/// The ROS arguments of `replay`/`play`: `--params-file` and `-p` options first, then the
+/// trailing `--ros-args ...` (later settings win, as in rcl).
+fn merged_ros_args(
+    params_file: Option<&PathBuf>,
+    params: &[String],
+    tail: &[String],
+) -> Vec<String> {
+    let mut ros_args = vec!["--ros-args".to_string()];
+    if let Some(file) = params_file {
+        ros_args.push("--params-file".into());
+        ros_args.push(file.display().to_string());
+    }
+    for p in params {
+        ros_args.push("-p".into());
+        ros_args.push(p.clone());
+    }
+    ros_args.extend(tail.iter().filter(|a| *a != "--ros-args").cloned());
+    ros_args
+}
+
+/// The input topic: `--topic`, else `joint_states` resolved with the ROS arguments.
+fn input_topic(topic: Option<&String>, ros: &RosArgs) -> anyhow::Result<String> {
+    match topic {
+        Some(t) => Ok(t.clone()),
+        None => Ok(ros.topic(crate::ros::topics::default_name(Endpoint::JointStates))?),
+    }
 }
 
 fn domain_env() -> Option<String> {
@@ -115,28 +153,22 @@ pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<Finish> {
     if let Some(dir) = &args.plot {
         check_output_dir("--plot", dir)?;
     }
-    let mut ros_args = vec!["--ros-args".to_string()];
-    if let Some(file) = &args.params_file {
-        ros_args.push("--params-file".into());
-        ros_args.push(file.display().to_string());
-    }
-    for p in &args.params {
-        ros_args.push("-p".into());
-        ros_args.push(p.clone());
-    }
+    let ros_args = merged_ros_args(args.params_file.as_ref(), &args.params, &args.ros_args);
     let ros = parse_ros_args(&ros_args, None, None)?;
+    let topic = input_topic(args.topic.as_ref(), &ros)?;
+    let name = |e: Endpoint| ros.topic(crate::ros::topics::default_name(e));
     let setup = arm_setup(&ros)?;
     let id = identifier(&ros, &setup);
     check_bar_reachable("parameter bar_x", ros.params.bar_x, &setup.arm)?;
     let pipeline = Pipeline::new(ros.params.segmenter.clone(), id.target(), ros.params.method)?;
     let opts = ReplayOptions {
-        topic: args.topic.clone(),
+        topic: topic.clone(),
         record: args.record.clone(),
-        cost_weights_topic: ros.topic("~/cost_weights")?,
-        reconstruction_topic: ros.topic("~/reconstruction")?,
-        diagnostics_topic: ros.topic("/diagnostics")?,
+        cost_weights_topic: name(Endpoint::CostWeights)?,
+        reconstruction_topic: name(Endpoint::Reconstruction)?,
+        diagnostics_topic: name(Endpoint::Diagnostics)?,
         frame_id: ros.params.frame_id.clone(),
-        node_name: ros.node_name.clone(),
+        node_name: ros.fully_qualified_name(),
         progress: std::io::stderr().is_terminal(),
     };
     let outcome = replay(&args.bag, pipeline, &id, &opts)?;
@@ -189,7 +221,7 @@ pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<Finish> {
     if let Some(path) = &args.record {
         println!("recording: {}", path.display());
     }
-    let finish = replay_finish(&outcome, &args.topic, &names_hint);
+    let finish = replay_finish(&outcome, &topic, &names_hint);
     if let Some(dir) = &args.plot {
         let files = crate::replay::figure::write_all(
             dir,
@@ -247,13 +279,19 @@ fn replay_finish(outcome: &ReplayOutcome, topic: &str, names_hint: &str) -> Fini
 }
 
 pub fn run_play(args: &PlayArgs) -> anyhow::Result<()> {
-    let domain = parse_ros_args(&[], domain_env().as_deref(), None)?.domain_id;
+    let ros = parse_ros_args(
+        &merged_ros_args(None, &[], &args.ros_args),
+        domain_env().as_deref(),
+        None,
+    )?;
+    let domain = ros.domain_id;
+    let topic = input_topic(args.topic.as_ref(), &ros)?;
     if !(args.wait.is_finite() && args.wait >= 0.0) {
         anyhow::bail!("--wait {}: must be a number of seconds >= 0", args.wait);
     }
     let s = crate::replay::play::play(
         &args.bag,
-        &args.topic,
+        &topic,
         args.rate,
         domain,
         std::time::Duration::from_secs_f64(args.wait),
@@ -261,7 +299,7 @@ pub fn run_play(args: &PlayArgs) -> anyhow::Result<()> {
     println!(
         "published {} messages on {} in {:.2} s{}",
         s.published,
-        args.topic,
+        topic,
         s.duration_s,
         if s.failed > 0 {
             format!(" ({} failed)", s.failed)

@@ -156,7 +156,10 @@ mod tests {
             consistent: false,
         });
         let m = SubjectWeights::from_update(&u, Header::default());
-        assert_eq!((m.estimate_id, m.movements_used, m.last_segment_id), (3, 2, 9));
+        assert_eq!(
+            (m.estimate_id, m.movements_used, m.last_segment_id),
+            (3, 2, 9)
+        );
         assert_eq!(m.used_segment_ids, [1, 4]);
         assert_eq!(m.excluded_segment_ids, [2, 9]);
         assert_eq!(m.excluded_reasons, ["poor fit", "inconsistent"]);

@@ -62,10 +62,16 @@ pub struct Health {
     /// Segments rejected because the queue was full.
     pub queue_overflows: u64,
     pub last_drop: Option<String>,
+    /// The segmenter's current measured noise (deg), per joint of `joint_names`.
+    pub noise_deg: Option<[f64; 2]>,
+    pub joint_names: [String; 2],
 }
 
-/// One `DiagnosticStatus` named `<node>: identification`: WARN while the queue is full or
-/// after segments were lost to it, ERROR when identifications failed, else OK.
+/// One `DiagnosticStatus` named `<node>: identification` (`node_name` the fully qualified
+/// name, e.g. `/left/rioc`, so nodes of several arms are told apart): WARN while the queue
+/// is full or after segments were lost to it, ERROR when identifications failed, else OK.
+/// Values include the segmenter's measured noise per joint (`noise_deg_<joint>`, "none"
+/// until enough rest has been seen).
 pub fn diagnostics(health: &Health, node_name: &str, now: f64) -> DiagnosticArray {
     let t = &health.tally;
     let (level, message) = if t.failed > 0 {
@@ -111,6 +117,17 @@ pub fn diagnostics(health: &Health, node_name: &str, now: f64) -> DiagnosticArra
     for kind in DropKind::ALL {
         let n = health.segmenter.dropped.get(&kind).copied().unwrap_or(0);
         values.push(KeyValue::new(format!("dropped_{}", kind.as_str()), n));
+    }
+    for (k, joint) in health.joint_names.iter().enumerate() {
+        let key = if joint.is_empty() {
+            format!("noise_deg_{k}")
+        } else {
+            format!("noise_deg_{joint}")
+        };
+        let value = health
+            .noise_deg
+            .map_or_else(|| "none".to_string(), |n| format!("{:.4}", n[k]));
+        values.push(KeyValue::new(key, value));
     }
     values.push(KeyValue::new(
         "last_drop_reason",

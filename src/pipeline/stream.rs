@@ -144,6 +144,12 @@ impl Pipeline {
         self.segmenter.stats()
     }
 
+    /// The segmenter's current measured joint-angle noise (deg, `joint_names` order);
+    /// `None` until enough rest has been seen.
+    pub fn noise_deg(&self) -> Option<[f64; 2]> {
+        self.segmenter.noise_deg()
+    }
+
     /// Messages offered so far (accepted or dropped).
     pub fn messages(&self) -> u64 {
         self.messages

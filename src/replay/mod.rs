@@ -7,7 +7,7 @@
 pub mod figure;
 pub mod play;
 
-use crate::bag::{self, BagError, BagWriter, Qos};
+use crate::bag::{self, BagError, BagWriter};
 use crate::msgs::{CostWeights, DiagnosticArray, JointState, JointTrajectory};
 use crate::pipeline::outputs::{self, Health};
 use crate::pipeline::{Pipeline, SegmentIdentifier, SegmentResult, Tally, Work};
@@ -39,6 +39,7 @@ pub struct ReplayOptions {
     pub reconstruction_topic: String,
     pub diagnostics_topic: String,
     pub frame_id: String,
+    /// Fully qualified node name (diagnostics).
     pub node_name: String,
     pub progress: bool,
 }
@@ -52,7 +53,7 @@ impl Default for ReplayOptions {
             reconstruction_topic: "/rioc/reconstruction".into(),
             diagnostics_topic: "/diagnostics".into(),
             frame_id: String::new(),
-            node_name: "rioc".into(),
+            node_name: "/rioc".into(),
             progress: false,
         }
     }
@@ -98,11 +99,22 @@ struct Recorder {
 impl Recorder {
     fn create(path: &Path, opts: &ReplayOptions) -> Result<Self, BagError> {
         let mut writer = BagWriter::create(path)?;
-        let input = writer.add_channel_with_qos::<JointState>(&opts.topic, Qos::sensor_data(10))?;
-        let weights = writer
-            .add_channel_with_qos::<CostWeights>(&opts.cost_weights_topic, Qos::latched(100))?;
-        let trajectory = writer.add_channel::<JointTrajectory>(&opts.reconstruction_topic)?;
-        let diagnostics = writer.add_channel::<DiagnosticArray>(&opts.diagnostics_topic)?;
+        // Types and QoS as the node's table (src/ros/topics.rs) has them.
+        use crate::ros::topics::{qos, Endpoint};
+        let input =
+            writer.add_channel_with_qos::<JointState>(&opts.topic, qos(Endpoint::JointStates))?;
+        let weights = writer.add_channel_with_qos::<CostWeights>(
+            &opts.cost_weights_topic,
+            qos(Endpoint::CostWeights),
+        )?;
+        let trajectory = writer.add_channel_with_qos::<JointTrajectory>(
+            &opts.reconstruction_topic,
+            qos(Endpoint::Reconstruction),
+        )?;
+        let diagnostics = writer.add_channel_with_qos::<DiagnosticArray>(
+            &opts.diagnostics_topic,
+            qos(Endpoint::Diagnostics),
+        )?;
         Ok(Self {
             path: path.to_path_buf(),
             writer,
@@ -226,6 +238,8 @@ pub fn replay(
             segmenter: segmenter.clone(),
             messages: pipeline.messages(),
             last_drop: drop_examples.last().cloned(),
+            noise_deg: pipeline.noise_deg(),
+            joint_names: names.clone(),
             ..Health::default()
         };
         let diag = outputs::diagnostics(&health, &opts.node_name, last_log_time as f64 * 1e-9);

@@ -4,9 +4,13 @@
 //!   and diagnostics out, the [`crate::pipeline`] in between.
 //! - [`params`]: the node's parameters and the rcl `--ros-args` parser (`-p`,
 //!   `--params-file`, `-r`, `--log-level`), names resolved as rcl does.
+//! - [`topics`]: the one table of the node's topics and services (name, type, QoS) that
+//!   the node, replay's recording and the README follow.
 
 pub mod node;
 pub mod params;
+pub mod topics;
 
 pub use node::{run, NodeError};
 pub use params::{parse_ros_args, NodeParams, ParamError, RosArgs};
+pub use topics::{Endpoint, INTERFACES};

@@ -1,5 +1,6 @@
-//! The ROS 2 node: `/joint_states` in; `~/cost_weights`, `~/reconstruction` and
-//! `/diagnostics` out (ros2-client over RustDDS).
+//! The ROS 2 node: `joint_states` in; `~/cost_weights`, `~/reconstruction`,
+//! `~/subject_weights`, `~/subject_reconstruction` and `/diagnostics` out (ros2-client over
+//! RustDDS). Names, types and QoS come from [`super::topics`].
 //!
 //! One async loop receives joint states and feeds the [`Pipeline`] (cheap); segments to
 //! identify go to the [`Dispatcher`], which runs them on tokio's blocking pool and
@@ -8,6 +9,7 @@
 //! late subscriber still gets the recent ones.
 
 use super::params::{LogLevel, RosArgs};
+use super::topics::{self, Endpoint};
 use crate::msgs::{CostWeights, DiagnosticArray, JointState, JointTrajectory, RosMessage};
 use crate::pipeline::outputs::{self, Health};
 use crate::pipeline::{Dispatcher, Pipeline, SegmentIdentifier, SegmentResult, Sink};
@@ -116,7 +118,32 @@ impl DropLog {
     }
 }
 
-fn topic_name(args: &RosArgs, name: &str) -> Result<(String, Name), NodeError> {
+/// The ros2-client profile of a table QoS (keep last `depth`; 0 keeps all).
+pub fn qos_profile(q: crate::bag::Qos) -> QosProfile {
+    let base = if q.reliable {
+        QosProfile::publisher_default().reliability(Reliability::Reliable {
+            when_full: WhenFull::DEFAULT,
+        })
+    } else {
+        QosProfile::subscription_default().reliability(Reliability::BestEffort)
+    };
+    base.durability(if q.transient_local {
+        Durability::TransientLocal
+    } else {
+        Durability::Volatile
+    })
+    .history(if q.depth == 0 {
+        History::KeepAll
+    } else {
+        History::KeepLast {
+            depth: q.depth as usize,
+        }
+    })
+}
+
+/// The resolved name of a table endpoint, as text and as a ros2-client name.
+fn topic_name(args: &RosArgs, endpoint: Endpoint) -> Result<(String, Name), NodeError> {
+    let name = topics::default_name(endpoint);
     let full = args.topic(name).map_err(|e| NodeError::Name {
         name: name.to_string(),
         problem: e.to_string(),
@@ -194,25 +221,15 @@ async fn serve(
         min: args.log_level,
     };
 
-    let sub_qos = QosProfile::subscription_default()
-        .reliability(Reliability::BestEffort)
-        .durability(Durability::Volatile)
-        .history(History::KeepLast { depth: 4096 });
-    let reliable = |durability, depth| {
-        QosProfile::publisher_default()
-            .reliability(Reliability::Reliable {
-                when_full: WhenFull::DEFAULT,
-            })
-            .durability(durability)
-            .history(History::KeepLast { depth })
-    };
-    let weights_qos = reliable(Durability::TransientLocal, 100);
-    let volatile_qos = reliable(Durability::Volatile, 10);
+    let sub_qos = qos_profile(topics::qos(Endpoint::JointStates));
+    let weights_qos = qos_profile(topics::qos(Endpoint::CostWeights));
+    let rec_qos = qos_profile(topics::qos(Endpoint::Reconstruction));
+    let diag_qos = qos_profile(topics::qos(Endpoint::Diagnostics));
 
-    let (js_name, js) = topic_name(&args, "/joint_states")?;
-    let (cw_name, cw) = topic_name(&args, "~/cost_weights")?;
-    let (rec_name, rec) = topic_name(&args, "~/reconstruction")?;
-    let (diag_name, diag) = topic_name(&args, "/diagnostics")?;
+    let (js_name, js) = topic_name(&args, Endpoint::JointStates)?;
+    let (cw_name, cw) = topic_name(&args, Endpoint::CostWeights)?;
+    let (rec_name, rec) = topic_name(&args, Endpoint::Reconstruction)?;
+    let (diag_name, diag) = topic_name(&args, Endpoint::Diagnostics)?;
     let js_topic = node
         .create_topic(&js, JointState::ros2_type_name(), &sub_qos)
         .map_err(dds("joint state topic"))?;
@@ -226,22 +243,23 @@ async fn serve(
         .create_publisher(&cw_topic, Some(weights_qos.clone()))
         .map_err(dds("cost weights publisher"))?;
     let rec_topic = node
-        .create_topic(&rec, JointTrajectory::ros2_type_name(), &volatile_qos)
+        .create_topic(&rec, JointTrajectory::ros2_type_name(), &rec_qos)
         .map_err(dds("reconstruction topic"))?;
     let rec_pub: Publisher<JointTrajectory> = node
-        .create_publisher(&rec_topic, Some(volatile_qos.clone()))
+        .create_publisher(&rec_topic, Some(rec_qos.clone()))
         .map_err(dds("reconstruction publisher"))?;
     let diag_topic = node
-        .create_topic(&diag, DiagnosticArray::ros2_type_name(), &volatile_qos)
+        .create_topic(&diag, DiagnosticArray::ros2_type_name(), &diag_qos)
         .map_err(dds("diagnostics topic"))?;
     let diag_pub: Publisher<DiagnosticArray> = node
-        .create_publisher(&diag_topic, Some(volatile_qos))
+        .create_publisher(&diag_topic, Some(diag_qos))
         .map_err(dds("diagnostics publisher"))?;
     let spinner = node.spinner().map_err(dds("node spinner"))?;
     tokio::spawn(spinner.spin());
 
     let health = Arc::new(Mutex::new(Health {
         queue_capacity: p.queue_capacity,
+        joint_names: pipeline.joint_names().clone(),
         ..Health::default()
     }));
     let sink: Sink = {
@@ -289,16 +307,18 @@ async fn serve(
         ),
     );
 
+    let fq_name = args.fully_qualified_name();
     let publish_health = |pipeline: &Pipeline, dispatcher: &Dispatcher| {
         let snapshot = {
             let Ok(mut h) = health.lock() else { return };
             h.segmenter = pipeline.segmenter_stats().clone();
             h.messages = pipeline.messages();
+            h.noise_deg = pipeline.noise_deg();
             h.queue_length = dispatcher.queue_len();
             h.queue_overflows = dispatcher.overflows();
             h.clone()
         };
-        let msg = outputs::diagnostics(&snapshot, &args.node_name, now_secs());
+        let msg = outputs::diagnostics(&snapshot, &fq_name, now_secs());
         if let Err(e) = diag_pub.publish(msg) {
             log.log(
                 LogLevel::Error,
@@ -368,7 +388,8 @@ async fn serve(
     final_health.segmenter = pipeline.segmenter_stats().clone();
     final_health.messages = pipeline.messages();
     final_health.queue_length = 0;
-    let msg = outputs::diagnostics(&final_health, &args.node_name, now_secs());
+    final_health.noise_deg = pipeline.noise_deg();
+    let msg = outputs::diagnostics(&final_health, &fq_name, now_secs());
     let _ = diag_pub.publish(msg);
     let t = &final_health.tally;
     log.log(
