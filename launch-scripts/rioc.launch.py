@@ -17,13 +17,13 @@ def generate_launch_description():
                               description="path of the rioc executable"),
         DeclareLaunchArgument("params_file", default_value="config/node.yaml",
                               description="ROS 2 parameter file of the node"),
-        DeclareLaunchArgument("joint_states", default_value="/joint_states",
+        DeclareLaunchArgument("joint_states", default_value="joint_states",
                               description="JointState topic to identify from"),
         ExecuteProcess(
             cmd=[
                 LaunchConfiguration("rioc"), "node", "--ros-args",
                 "--params-file", LaunchConfiguration("params_file"),
-                "-r", ["/joint_states:=", LaunchConfiguration("joint_states")],
+                "-r", ["joint_states:=", LaunchConfiguration("joint_states")],
             ],
             output="screen",
             sigterm_timeout="15",
