@@ -45,3 +45,10 @@ rioc:
                                   # seed paper's model fits real pointing to 4.2 +- 2.2 deg
       noise_level: 0.999          # level of the within-noise chi-square test
       noise_floor_deg: 0.01       # floor of the per-joint noise in that test [deg]
+    pool:                         # the person's pooled weights over movements (crate::ioc::pool::PoolSettings)
+      window: 10                  # most movements in one pooled fit (the latest consistent ones)
+      policy: restart             # an inconsistent movement: restart (new estimate, estimate_id + 1) | exclude
+      significance: 0.01          # level of the consistency F test (p below it: inconsistent)
+      first_segment_id: 0         # segment id of the first movement after start (updates in id order from it)
+      # state_file: subject.json  # optional: the estimate is saved here after each update and loaded at start
+      # noise_std_deg: 0.3        # optional: joint noise [deg] flooring the covariance; unset = the rests' spread

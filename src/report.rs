@@ -3,6 +3,8 @@
 //! The same schema is written by `rioc identify` (one segment), `rioc replay` (every segment
 //! of a recording, rejected ones included) and mirrored by the node's `CostWeights` message.
 
+use crate::ioc::pool::subject::ReportConsistency;
+pub use crate::ioc::pool::{SubjectReport, SubjectUpdate};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -272,12 +274,93 @@ impl RunInfo {
     }
 }
 
-/// A whole report file: how it was made, then one entry per segment.
+/// A whole report file: how it was made, one entry per segment, and the person's pooled
+/// weights (issue 8).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Report {
     #[serde(flatten)]
     pub run: RunInfo,
     pub segments: Vec<SegmentReport>,
+    /// The final pooled estimate; `null` when nothing was pooled.
+    #[serde(default)]
+    pub subject: Option<SubjectReport>,
+    /// One entry per update of the estimate (after each segment, pooled or not), in
+    /// segment-id order.
+    #[serde(default)]
+    pub subject_history: Vec<SubjectHistoryEntry>,
+}
+
+/// One update of the person's estimate in the report: the `"subject"` object's fields
+/// (weights empty while nothing is pooled) and what the update did.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SubjectHistoryEntry {
+    #[serde(flatten)]
+    pub estimate: SubjectReport,
+    /// Why the estimate changed or not (e.g. the movement's exclusion, a new estimate).
+    #[serde(default)]
+    pub reason: String,
+    /// The triggering movement's weights fitted alone (same start-posture model); empty
+    /// when it was not fitted.
+    #[serde(default)]
+    pub own_weights: BTreeMap<String, f64>,
+    #[serde(default)]
+    pub doc_solves: u32,
+    #[serde(default)]
+    pub solve_time_s: f64,
+}
+
+impl SubjectHistoryEntry {
+    /// The entry of one update (also when it carries no estimate yet).
+    pub fn from_update(u: &SubjectUpdate) -> Self {
+        let estimate = u.report().unwrap_or_else(|| SubjectReport {
+            estimate_id: u.estimate_id,
+            movements_used: u.movements_used,
+            used: u.used_segment_ids.clone(),
+            excluded: u.excluded.clone(),
+            weights: BTreeMap::new(),
+            weight_std: BTreeMap::new(),
+            covariance: Vec::new(),
+            singular_values: Vec::new(),
+            condition: None,
+            consistency: u
+                .consistency
+                .iter()
+                .map(|c| ReportConsistency {
+                    id: c.id,
+                    statistic: c.statistic,
+                    p_value: c.p_value,
+                    consistent: c.consistent,
+                })
+                .collect(),
+            rmse_deg: BTreeMap::new(),
+            last_segment_id: u.last_segment_id,
+            status: u.status,
+        });
+        Self {
+            estimate,
+            reason: u.reason.clone(),
+            own_weights: u
+                .cost_names
+                .iter()
+                .cloned()
+                .zip(u.own_weights.iter().copied())
+                .collect(),
+            doc_solves: u.doc_solves,
+            solve_time_s: u.solve_time_s,
+        }
+    }
+}
+
+impl Report {
+    /// Sets `"subject"` (the last update's estimate) and `"subject_history"` from the
+    /// updates in the order they were applied.
+    pub fn set_subject(&mut self, updates: &[SubjectUpdate]) {
+        self.subject = updates.last().and_then(SubjectUpdate::report);
+        self.subject_history = updates
+            .iter()
+            .map(SubjectHistoryEntry::from_update)
+            .collect();
+    }
 }
 
 #[cfg(test)]

@@ -268,6 +268,7 @@ fn run_case(
                     &[("noise", seed), ("ioc.seed", settings.seed)],
                 ),
                 segments: vec![id.report.clone()],
+                ..Report::default()
             };
             write_report(&dir.join(format!("{stem}.json")), &report)?;
             let title = format!(

@@ -79,6 +79,7 @@ pub fn run(args: &IdentifyArgs) -> anyhow::Result<Finish> {
             &[("ioc.seed", settings.seed)],
         ),
         segments: vec![id.report.clone()],
+        ..Report::default()
     };
     match &args.out {
         Some(path) => write_report(path, &report)?,

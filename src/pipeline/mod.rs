@@ -7,14 +7,18 @@
 //!   [`crate::ioc`].
 //! - [`dispatch`]: the bounded identification queue on tokio's blocking pool (node).
 //! - [`outputs`]: `CostWeights`, `JointTrajectory` and `DiagnosticArray` built from results.
+//! - [`subject`]: the person's pooled weights, one [`SubjectUpdate`] per result in
+//!   segment-id order.
 
 pub mod dispatch;
 pub mod identifier;
 pub mod outputs;
 pub mod stream;
+pub mod subject;
 
 pub use dispatch::{Dispatcher, ShutdownSummary, Sink};
 pub use identifier::IocIdentifier;
 pub use stream::{
     complete, Identified, Pipeline, Reconstructed, SegmentIdentifier, SegmentResult, Tally, Work,
 };
+pub use subject::{SubjectStage, SubjectUpdate};

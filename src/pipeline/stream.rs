@@ -10,8 +10,8 @@
 use crate::msgs::JointState;
 use crate::report::{Method, SegmentReport, SegmentSpan, SegmentStatus};
 use crate::segment::{
-    DropReason, JointInput, PointingTarget, Segment, Segmenter, SegmenterSettings, SegmenterStats,
-    SettingsError, Verdict,
+    DropReason, JointInput, PointingTarget, RestPosture, Segment, Segmenter, SegmenterSettings,
+    SegmenterStats, SettingsError, Verdict,
 };
 
 /// A reconstructed (optimal) movement: times in seconds from the segment's onset (the first
@@ -61,6 +61,10 @@ pub struct SegmentResult {
     /// The observed samples of the segment (stream seconds, rad).
     pub observed_t: Vec<f64>,
     pub observed_q: Vec<[f64; 2]>,
+    /// The rest before the onset (the pooled estimate's start-posture prior).
+    pub rest_before: Option<RestPosture>,
+    /// The segmenter's measured noise per joint (deg) when the segment closed.
+    pub noise_deg: [f64; 2],
 }
 
 /// What to do with a completed segment.
@@ -258,5 +262,7 @@ pub fn complete(segment: &Segment, identified: Identified) -> SegmentResult {
         reconstruction: identified.reconstruction,
         observed_t: segment.t.clone(),
         observed_q: segment.q.clone(),
+        rest_before: segment.rest_before,
+        noise_deg: segment.noise_deg,
     }
 }

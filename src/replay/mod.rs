@@ -8,9 +8,12 @@ pub mod figure;
 pub mod play;
 
 use crate::bag::{self, BagError, BagWriter, Qos};
+use crate::ioc::pool::PoolError;
 use crate::msgs::{CostWeights, DiagnosticArray, JointState, JointTrajectory};
 use crate::pipeline::outputs::{self, Health};
-use crate::pipeline::{Pipeline, SegmentIdentifier, SegmentResult, Tally, Work};
+use crate::pipeline::{
+    Pipeline, SegmentIdentifier, SegmentResult, SubjectStage, SubjectUpdate, Tally, Work,
+};
 use crate::report::{Report, SegmentStatus};
 use crate::segment::SegmenterStats;
 use std::path::{Path, PathBuf};
@@ -20,6 +23,8 @@ use std::path::{Path, PathBuf};
 pub enum ReplayError {
     #[error("reading the bag: {0}")]
     Read(#[source] BagError),
+    #[error("pooled estimate: {0}")]
+    Subject(#[source] PoolError),
     #[error("recording to {}: {source}", path.display())]
     Record {
         path: PathBuf,
@@ -75,14 +80,19 @@ pub struct ReplayOutcome {
     /// The joint names the messages carried (the first few distinct ones, sorted), to hint
     /// at `segmenter.joint_names` when they do not match.
     pub joint_names_seen: Vec<String>,
+    /// The person's pooled estimate after each segment, in segment-id order (empty
+    /// without a subject stage).
+    pub subject: Vec<SubjectUpdate>,
 }
 
 impl ReplayOutcome {
     pub fn report(&self) -> Report {
-        Report {
-            run: Default::default(),
+        let mut report = Report {
             segments: self.results.iter().map(|r| r.report.clone()).collect(),
-        }
+            ..Report::default()
+        };
+        report.set_subject(&self.subject);
+        report
     }
 }
 
@@ -117,8 +127,20 @@ impl Recorder {
 /// Replays `bag_path` through `pipeline`, identifying pointing movements in line.
 pub fn replay(
     bag_path: &Path,
+    pipeline: Pipeline,
+    identifier: &dyn SegmentIdentifier,
+    opts: &ReplayOptions,
+) -> Result<ReplayOutcome, ReplayError> {
+    replay_pooled(bag_path, pipeline, identifier, None, opts)
+}
+
+/// [`replay`] with the person's pooled estimate: every result goes through `subject`,
+/// whose updates land in [`ReplayOutcome::subject`].
+pub fn replay_pooled(
+    bag_path: &Path,
     mut pipeline: Pipeline,
     identifier: &dyn SegmentIdentifier,
+    mut subject: Option<&mut SubjectStage>,
     opts: &ReplayOptions,
 ) -> Result<ReplayOutcome, ReplayError> {
     let read = bag::read_joint_states(bag_path, &opts.topic).map_err(ReplayError::Read)?;
@@ -141,6 +163,7 @@ pub fn replay(
         bar
     });
     let mut results = Vec::new();
+    let mut updates = Vec::new();
     let mut tally = Tally::default();
     let mut drop_examples = Vec::new();
     let names = pipeline.joint_names().clone();
@@ -159,6 +182,9 @@ pub fn replay(
                 }
             };
             tally.record(&r);
+            if let Some(stage) = subject.as_deref_mut() {
+                updates.extend(stage.push(&r).map_err(ReplayError::Subject)?);
+            }
             if let Some(rec) = recorder.as_mut() {
                 let fail = |source| ReplayError::Record {
                     path: rec.path.clone(),
@@ -216,6 +242,9 @@ pub fn replay(
     }
     let work = pipeline.finish();
     handle(&pipeline, work, last_log_time, &mut recorder)?;
+    if let Some(stage) = subject.as_deref_mut() {
+        updates.extend(stage.finish());
+    }
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
@@ -248,6 +277,7 @@ pub fn replay(
         damage: read.damage,
         undecodable: read.undecodable.len(),
         joint_names_seen: names_seen.into_iter().collect(),
+        subject: updates,
     })
 }
 

@@ -7,6 +7,7 @@
 //! in order, then `-p` overrides in order. Nested YAML maps are ROS's dotted names:
 //! `segmenter.onset_speed` is `segmenter: {onset_speed: ..}`.
 
+use crate::ioc::pool::PoolSettings;
 use crate::ioc::{FitSettings, IocSettings};
 use crate::report::Method;
 use crate::segment::SegmenterSettings;
@@ -68,6 +69,8 @@ pub struct NodeParams {
     pub ioc: IocSettings,
     /// The fit verdict (`crate::ioc::verdict`): model tolerance, noise test level.
     pub fit: FitSettings,
+    /// The person's pooled estimate (`crate::ioc::pool`): window, change policy, state file.
+    pub pool: PoolSettings,
 }
 
 impl Default for NodeParams {
@@ -83,6 +86,7 @@ impl Default for NodeParams {
             segmenter: SegmenterSettings::default(),
             ioc: IocSettings::default(),
             fit: FitSettings::default(),
+            pool: PoolSettings::default(),
         }
     }
 }
@@ -114,6 +118,9 @@ impl NodeParams {
             .validate()
             .map_err(|e| ParamError::Invalid(e.to_string()))?;
         self.fit
+            .validate()
+            .map_err(|e| ParamError::Invalid(e.to_string()))?;
+        self.pool
             .validate()
             .map_err(|e| ParamError::Invalid(e.to_string()))
     }
