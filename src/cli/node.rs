@@ -130,7 +130,19 @@ pub fn run_node(args: &NodeArgs) -> anyhow::Result<()> {
     let setup = arm_setup(&ros)?;
     let id = identifier(&ros, &setup);
     let target = id.target();
-    let summary = crate::ros::run(ros, target, Arc::new(id))?;
+    let mut ioc = ros.params.ioc.clone();
+    ioc.ipm = setup.solver.clone();
+    let stage =
+        crate::pipeline::SubjectStage::new(&setup.arm, &ioc, &ros.params.pool, ros.params.bar_x)?;
+    let subject = crate::ros::SubjectPublisher::new(
+        stage,
+        setup.arm,
+        ioc,
+        ros.params.bar_x,
+        ros.params.segmenter.joint_names.clone(),
+        ros.params.frame_id.clone(),
+    );
+    let summary = crate::ros::run(ros, target, Arc::new(id), subject)?;
     if summary.abandoned > 0 {
         eprintln!(
             "{} queued segments were reported unfinished at shutdown",

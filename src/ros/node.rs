@@ -9,8 +9,11 @@
 //! late subscriber still gets the recent ones.
 
 use super::params::{LogLevel, RosArgs};
+use super::subject::{SubjectOutput, SubjectPublisher};
 use super::topics::{self, Endpoint};
-use crate::msgs::{CostWeights, DiagnosticArray, JointState, JointTrajectory, RosMessage};
+use crate::msgs::{
+    CostWeights, DiagnosticArray, JointState, JointTrajectory, RosMessage, SubjectWeights,
+};
 use crate::pipeline::outputs::{self, Health};
 use crate::pipeline::{Dispatcher, Pipeline, SegmentIdentifier, SegmentResult, Sink};
 use crate::report::SegmentStatus;
@@ -18,8 +21,9 @@ use crate::segment::{DropKind, PointingTarget};
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 use ros2_client::{
     Context, ContextOptions, Name, NodeLoggingHandle, NodeName, NodeOptions, Publisher, QosProfile,
-    RosoutRaw,
+    RosoutRaw, ServiceMapping, ServiceTypeName,
 };
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
@@ -184,23 +188,85 @@ fn describe(r: &SegmentResult) -> String {
     }
 }
 
+/// `std_srvs/srv/Trigger` request (an empty IDL struct gets this placeholder member).
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct TriggerRequest {
+    pub structure_needs_at_least_one_member: u8,
+}
+impl ros2_client::Message for TriggerRequest {}
+
+/// `std_srvs/srv/Trigger` response.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct TriggerResponse {
+    pub success: bool,
+    pub message: String,
+}
+impl ros2_client::Message for TriggerResponse {}
+
+/// Publishes one subject update (weights, and the pooled reconstruction when there is one).
+fn publish_subject(
+    log: &Logger,
+    sw_pub: &Publisher<SubjectWeights>,
+    srec_pub: &Publisher<JointTrajectory>,
+    out: SubjectOutput,
+) {
+    let u = &out.update;
+    let w: Vec<String> = u
+        .cost_names
+        .iter()
+        .zip(&u.weights)
+        .map(|(k, v)| format!("{k}={v:.3}"))
+        .collect();
+    log.log(
+        LogLevel::Info,
+        &format!(
+            "subject estimate {} after segment {}: {} movements, {}",
+            u.estimate_id,
+            u.last_segment_id,
+            u.movements_used,
+            if w.is_empty() {
+                "nothing pooled yet".to_string()
+            } else {
+                w.join(" ")
+            }
+        ),
+    );
+    if let Err(e) = sw_pub.publish(out.weights) {
+        log.log(
+            LogLevel::Error,
+            &format!("cannot publish SubjectWeights: {e:?}"),
+        );
+    }
+    if let Some(traj) = out.reconstruction {
+        if let Err(e) = srec_pub.publish(traj) {
+            log.log(
+                LogLevel::Error,
+                &format!("cannot publish the subject reconstruction: {e:?}"),
+            );
+        }
+    }
+}
+
 /// Runs the node until Ctrl-C or SIGTERM; then finishes (or reports) queued segments.
+/// `subject` pools the results into the person's estimate (`~/subject_weights`).
 pub fn run(
     args: RosArgs,
     target: PointingTarget,
     identifier: Arc<dyn SegmentIdentifier>,
+    subject: SubjectPublisher,
 ) -> Result<NodeSummary, NodeError> {
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
         .build()?;
-    rt.block_on(serve(args, target, identifier))
+    rt.block_on(serve(args, target, identifier, subject))
 }
 
 async fn serve(
     args: RosArgs,
     target: PointingTarget,
     identifier: Arc<dyn SegmentIdentifier>,
+    subject: SubjectPublisher,
 ) -> Result<NodeSummary, NodeError> {
     let p = &args.params;
     let mut pipeline = Pipeline::new(p.segmenter.clone(), target, identifier.method())
@@ -254,6 +320,36 @@ async fn serve(
     let diag_pub: Publisher<DiagnosticArray> = node
         .create_publisher(&diag_topic, Some(diag_qos))
         .map_err(dds("diagnostics publisher"))?;
+    let sw_qos = qos_profile(topics::qos(Endpoint::SubjectWeights));
+    let srec_qos = qos_profile(topics::qos(Endpoint::SubjectReconstruction));
+    let (sw_name, sw) = topic_name(&args, Endpoint::SubjectWeights)?;
+    let (_, srec) = topic_name(&args, Endpoint::SubjectReconstruction)?;
+    let (reset_name, reset) = topic_name(&args, Endpoint::ResetSubject)?;
+    let sw_topic = node
+        .create_topic(&sw, SubjectWeights::ros2_type_name(), &sw_qos)
+        .map_err(dds("subject weights topic"))?;
+    let sw_pub: Arc<Publisher<SubjectWeights>> = Arc::new(
+        node.create_publisher(&sw_topic, Some(sw_qos.clone()))
+            .map_err(dds("subject weights publisher"))?,
+    );
+    let srec_topic = node
+        .create_topic(&srec, JointTrajectory::ros2_type_name(), &srec_qos)
+        .map_err(dds("subject reconstruction topic"))?;
+    let srec_pub: Arc<Publisher<JointTrajectory>> = Arc::new(
+        node.create_publisher(&srec_topic, Some(srec_qos.clone()))
+            .map_err(dds("subject reconstruction publisher"))?,
+    );
+    let service_qos = qos_profile(crate::bag::Qos::default());
+    let reset_server = node
+        .create_server::<TriggerRequest, TriggerResponse>(
+            ServiceMapping::Enhanced,
+            &reset,
+            &ServiceTypeName::new("std_srvs", "Trigger"),
+            service_qos.clone(),
+            service_qos,
+        )
+        .map_err(dds("reset_subject service"))?;
+    let subject = Arc::new(Mutex::new(subject));
     let spinner = node.spinner().map_err(dds("node spinner"))?;
     tokio::spawn(spinner.spin());
 
@@ -267,6 +363,7 @@ async fn serve(
         let (frame, names) = (p.frame_id.clone(), pipeline.joint_names().clone());
         let cw_pub = Arc::new(cw_pub);
         let rec_pub = Arc::new(rec_pub);
+        let (subject, sw_pub, srec_pub) = (subject.clone(), sw_pub.clone(), srec_pub.clone());
         Arc::new(move |r: SegmentResult| {
             if let Ok(mut h) = health.lock() {
                 h.tally.record(&r);
@@ -290,14 +387,29 @@ async fn serve(
                     );
                 }
             }
+            let pushed = match subject.lock() {
+                Ok(mut s) => s.push(&r),
+                Err(_) => return,
+            };
+            match pushed {
+                Ok(outs) => {
+                    for out in outs {
+                        publish_subject(&log, &sw_pub, &srec_pub, out);
+                    }
+                }
+                Err(e) => log.log(
+                    LogLevel::Error,
+                    &format!("subject estimate: segment {}: {e}", r.report.id),
+                ),
+            }
         })
     };
     let dispatcher = Dispatcher::start(identifier, p.queue_capacity, sink);
     log.log(
         LogLevel::Info,
         &format!(
-            "node {} on domain {}: {js_name} -> {cw_name}, {rec_name}, {diag_name}; joints {:?}, \
-             bar_x {} m, method {}, queue {}",
+            "node {} on domain {}: {js_name} -> {cw_name}, {rec_name}, {sw_name}, {diag_name}; \
+             service {reset_name}; joints {:?}, bar_x {} m, method {}, queue {}",
             args.fully_qualified_name(),
             args.domain_id,
             p.segmenter.joint_names,
@@ -356,6 +468,27 @@ async fn serve(
                 Err(e) => log.log(LogLevel::Warn, &format!("cannot read a joint state: {e:?}")),
             },
             _ = tick.tick() => publish_health(&pipeline, &dispatcher),
+            request = reset_server.async_receive_request() => match request {
+                Ok((id, _req)) => {
+                    let out = subject.lock().ok().map(|mut s| s.reset(now_secs()));
+                    let response = match out {
+                        Some(out) => {
+                            let text = format!("started subject estimate {}", out.update.estimate_id);
+                            log.log(LogLevel::Info, &format!("{reset_name}: {text}"));
+                            publish_subject(&log, &sw_pub, &srec_pub, out);
+                            TriggerResponse { success: true, message: text }
+                        }
+                        None => TriggerResponse {
+                            success: false,
+                            message: "the subject estimate is unavailable".to_string(),
+                        },
+                    };
+                    if let Err(e) = reset_server.async_send_response(id, response).await {
+                        log.log(LogLevel::Warn, &format!("{reset_name}: cannot respond: {e:?}"));
+                    }
+                }
+                Err(e) => log.log(LogLevel::Warn, &format!("{reset_name}: bad request: {e:?}")),
+            },
         }
     }
     for w in pipeline.finish() {
@@ -383,6 +516,10 @@ async fn serve(
                 summary.abandoned
             ),
         );
+    }
+    let rest: Vec<SubjectOutput> = subject.lock().map(|mut s| s.finish()).unwrap_or_default();
+    for out in rest {
+        publish_subject(&log, &sw_pub, &srec_pub, out);
     }
     let mut final_health = health.lock().map(|h| h.clone()).unwrap_or_default();
     final_health.segmenter = pipeline.segmenter_stats().clone();
