@@ -139,3 +139,42 @@ fn rioc_play_publishes_a_bag_to_rclpy_at_its_timing() {
     println!("{text}");
     assert!(ok, "rioc play check failed:\n{text}");
 }
+
+#[test]
+fn two_namespaced_nodes_in_one_domain_each_identify_only_their_own_arm() {
+    let dir = scratch("ros_two_arms");
+    let cfg = config();
+    let left = session(&cfg, &[[-1.4, 0.2]], 1_700_000_000.0);
+    let right = session(&cfg, &[[-1.5, 0.5], [-1.3, 0.3]], 1_700_000_000.0);
+    let flags = |s: &Session| -> String {
+        s.movements
+            .iter()
+            .map(|m| if m.2 { "1" } else { "0" })
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    assert_ne!(left.movements.len(), right.movements.len());
+    let (lp, rp) = (dir.join("left.mcap"), dir.join("right.mcap"));
+    write_bag(&lp, &left);
+    write_bag(&rp, &right);
+    let (ok, text) = run_in_netns(
+        "tests/ros/two_arms.py",
+        &[
+            "--rioc".into(),
+            env!("CARGO_BIN_EXE_rioc").into(),
+            "--left".into(),
+            lp.display().to_string(),
+            "--left-movements".into(),
+            flags(&left),
+            "--right".into(),
+            rp.display().to_string(),
+            "--right-movements".into(),
+            flags(&right),
+            "--log-dir".into(),
+            dir.display().to_string(),
+        ],
+        None,
+    );
+    println!("{text}");
+    assert!(ok, "two-arm scenario failed:\n{text}");
+}

@@ -7,7 +7,9 @@ unknown joints, time going backwards, a burst of 1000 messages at once), then st
 the recording BAG (/joint_states) live on TOPIC (the node remapped there), first half with a reliable publisher, second half
 best effort. Checks: one rioc_msgs/CostWeights per movement (MOVEMENTS: 1 = ends on the
 bar, 0 = not), a JointTrajectory per identified one, diagnostics with the counters and the
-drops, rosout lines saying why messages were dropped, and a clean exit on Ctrl-C.
+drops, rosout lines saying why messages were dropped, a rioc_msgs/SubjectWeights after
+each pointing movement (transient local, depth 1), the ~/reset_subject service
+(std_srvs/Trigger) starting a new estimate, and a clean exit on Ctrl-C.
 Prints one line per check and "N passed, M failed"; exits 1 if any failed.
 """
 
@@ -27,7 +29,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import Log
-from rioc_msgs.msg import CostWeights
+from rioc_msgs.msg import CostWeights, SubjectWeights
+from std_srvs.srv import Trigger
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 from mcap_ros2.reader import read_ros2_messages
@@ -98,7 +101,7 @@ def main():
 
     rclpy.init()
     node = rclpy.create_node("rioc_scenario")
-    got = {"cw": [], "traj": [], "diag": [], "rosout": []}
+    got = {"cw": [], "traj": [], "diag": [], "rosout": [], "sw": [], "straj": []}
     lock = threading.Lock()
 
     def keep(key):
@@ -116,6 +119,13 @@ def main():
     node.create_subscription(JointTrajectory, "/rioc/reconstruction", keep("traj"), reliable)
     node.create_subscription(DiagnosticArray, "/diagnostics", keep("diag"), reliable)
     node.create_subscription(Log, "/rosout", keep("rosout"), reliable)
+    latest = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    node.create_subscription(SubjectWeights, "/rioc/subject_weights", keep("sw"), latest)
+    node.create_subscription(JointTrajectory, "/rioc/subject_reconstruction", keep("straj"),
+                             reliable)
+    reset_client = node.create_client(Trigger, "/rioc/reset_subject")
     pub_rel = node.create_publisher(JointState, a.topic, reliable)
     pub_be = node.create_publisher(JointState, a.topic, best_effort)
     executor = SingleThreadedExecutor()
@@ -191,15 +201,63 @@ def main():
               all(list(tr.joint_names) == ["shoulder", "elbow"] and len(tr.points) > 10
                   for tr in trajs))
 
+        # The person's estimate: one SubjectWeights per movement (depth 1 keeps the latest
+        # for late joiners; this subscriber was there from the start).
+        wait_for(lambda: len(got["sw"]) >= len(expected), 60)
+        with lock:
+            sws = list(got["sw"])
+        check("a SubjectWeights per movement", len(sws) == len(expected),
+              f"{len(sws)} for {len(expected)} movements")
+        pointing_ids = [m.segment_id for m, b in zip(cws, expected) if b]
+        if sws:
+            last = sws[-1]
+            desc = (f"estimate {last.estimate_id}, {last.movements_used} movements, used "
+                    f"{list(last.used_segment_ids)}, excluded {list(last.excluded_segment_ids)}"
+                    f" {list(last.excluded_reasons)}, weights "
+                    f"{[round(w, 3) for w in last.weights]}")
+            ok = (len(last.cost_names) == 7 and len(last.weights) == 7
+                  and abs(sum(last.weights) - 1.0) < 1e-6 and len(last.weight_std) == 7
+                  and len(last.covariance) == 49
+                  and sorted(last.used_segment_ids) == sorted(pointing_ids)
+                  and len(last.excluded_segment_ids) == len(last.excluded_reasons)
+                  and last.movements_used == len(pointing_ids))
+            check("SubjectWeights pools the pointing movements", ok, desc)
+            check("SubjectWeights names each excluded movement's reason",
+                  all(r for r in last.excluded_reasons), str(list(last.excluded_reasons)))
+            check("SubjectWeights updates in segment order",
+                  [m.last_segment_id for m in sws] == sorted(m.last_segment_id for m in sws),
+                  str([m.last_segment_id for m in sws]))
+        with lock:
+            strajs = list(got["straj"])
+        check("a subject reconstruction per pooled update",
+              len(strajs) >= 1 and all(len(tr.points) > 10 for tr in strajs),
+              f"{len(strajs)} trajectories")
+
+        # ~/reset_subject starts a new estimate, published at once.
+        check("reset_subject service available", reset_client.wait_for_service(timeout_sec=20))
+        before = sws[-1].estimate_id if sws else 0
+        future = reset_client.call_async(Trigger.Request())
+        wait_for(lambda: future.done(), 20)
+        resp = future.result() if future.done() else None
+        check("reset_subject answers success", resp is not None and resp.success,
+              resp.message if resp else "no answer")
+        wait_for(lambda: len(got["sw"]) > len(sws), 20)
+        with lock:
+            after = got["sw"][-1] if got["sw"] else None
+        check("reset publishes a new, empty estimate",
+              after is not None and after.estimate_id == before + 1
+              and after.movements_used == 0 and len(after.weights) == 0,
+              f"estimate {after.estimate_id if after else None}")
+
         with lock:
             diags = list(got["diag"])
         values = {}
         if diags:
             values = {kv.key: kv.value for kv in diags[-1].status[0].values}
         check("diagnostics published", len(diags) > 0 and
-              diags[-1].status[0].name == "rioc: identification", f"{len(diags)} messages")
+              diags[-1].status[0].name == "/rioc: identification", f"{len(diags)} messages")
         for key in ["queue_length", "segments_seen", "identified", "rejected", "failed",
-                    "last_solve_time_s"]:
+                    "last_solve_time_s", "noise_deg_shoulder", "noise_deg_elbow"]:
             check(f"diagnostics has {key}", key in values, values.get(key, "missing"))
         check("diagnostics count segments", values.get("segments_seen") == str(len(expected)),
               values.get("segments_seen", "missing"))

@@ -1,0 +1,193 @@
+"""Two rioc nodes in one DDS domain, one per arm (`__ns:=/left`, `__ns:=/right`), run inside
+a network namespace.
+
+    python tests/ros/two_arms.py --rioc BIN --left BAG --left-movements 1,0 \
+        --right BAG --right-movements 1,0,1,0 [--rate 4]
+
+Starts both nodes with only `-r __ns:=...` (no topic remapping), streams the LEFT recording
+on /left/joint_states and the RIGHT one on /right/joint_states with two rclpy publishers at
+the same time, and checks that each node publishes one CostWeights per movement of its own
+arm only (on /left/rioc/cost_weights and /right/rioc/cost_weights), a SubjectWeights per
+movement on its own ~/subject_weights, and diagnostics named by its fully qualified name
+on the shared /diagnostics. Prints one line per check; exits 1 if any failed.
+"""
+
+import argparse
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray
+from rioc_msgs.msg import CostWeights, SubjectWeights
+from sensor_msgs.msg import JointState
+from mcap_ros2.reader import read_ros2_messages
+
+RESULTS = []
+ARMS = ["left", "right"]
+
+
+def check(name, ok, detail=""):
+    RESULTS.append(bool(ok))
+    print(f"{'ok  ' if ok else 'FAIL'} {name}{': ' + detail if detail else ''}", flush=True)
+
+
+def from_recording(d):
+    m = JointState()
+    m.header.stamp = Time(sec=d.header.stamp.sec, nanosec=d.header.stamp.nanosec)
+    m.header.frame_id = d.header.frame_id
+    m.name = list(d.name)
+    m.position = [float(v) for v in d.position]
+    m.velocity = [float(v) for v in d.velocity]
+    m.effort = [float(v) for v in d.effort]
+    return m
+
+
+def wait_for(pred, timeout, step=0.05):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if pred():
+            return True
+        time.sleep(step)
+    return pred()
+
+
+def stream(pub, recording, rate):
+    start = time.monotonic()
+    first = recording[0][0]
+    for log_time, msg in recording:
+        left = (log_time - first) * 1e-9 / rate - (time.monotonic() - start)
+        if left > 0:
+            time.sleep(left)
+        pub.publish(msg)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--rioc", required=True)
+    ap.add_argument("--left", required=True)
+    ap.add_argument("--left-movements", required=True)
+    ap.add_argument("--right", required=True)
+    ap.add_argument("--right-movements", required=True)
+    ap.add_argument("--rate", type=float, default=4.0)
+    ap.add_argument("--log-dir", default=".")
+    a = ap.parse_args()
+    bags = {"left": a.left, "right": a.right}
+    expected = {"left": a.left_movements.split(","), "right": a.right_movements.split(",")}
+    recordings = {arm: [(m.log_time_ns, from_recording(m.ros_msg))
+                        for m in read_ros2_messages(bags[arm], ["/joint_states"])]
+                  for arm in ARMS}
+
+    procs, logs = {}, {}
+    for arm in ARMS:
+        logs[arm] = open(f"{a.log_dir}/node_{arm}.log", "w")
+        procs[arm] = subprocess.Popen(
+            [a.rioc, "node", "--ros-args", "--params-file", "config/node.yaml",
+             "-p", "diagnostics_period_s:=0.5", "-r", f"__ns:=/{arm}"],
+            stdout=logs[arm], stderr=subprocess.STDOUT)
+
+    rclpy.init()
+    node = rclpy.create_node("rioc_two_arms")
+    got = {(arm, k): [] for arm in ARMS for k in ("cw", "sw")}
+    got["diag"] = []
+    lock = threading.Lock()
+
+    def keep(key):
+        def cb(msg):
+            with lock:
+                got[key].append(msg)
+        return cb
+
+    latched = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    pubs = {}
+    for arm in ARMS:
+        node.create_subscription(CostWeights, f"/{arm}/rioc/cost_weights",
+                                 keep((arm, "cw")), latched)
+        node.create_subscription(SubjectWeights, f"/{arm}/rioc/subject_weights",
+                                 keep((arm, "sw")), reliable)
+        pubs[arm] = node.create_publisher(JointState, f"/{arm}/joint_states", reliable)
+    node.create_subscription(DiagnosticArray, "/diagnostics", keep("diag"), reliable)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    codes = {}
+    try:
+        for arm in ARMS:
+            check(f"/{arm}/rioc subscribes to /{arm}/joint_states",
+                  wait_for(lambda: pubs[arm].get_subscription_count() > 0, 30))
+        time.sleep(0.5)
+        threads = [threading.Thread(target=stream, args=(pubs[arm], recordings[arm], a.rate))
+                   for arm in ARMS]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        for arm in ARMS:
+            n = len(expected[arm])
+            wait_for(lambda: len(got[(arm, "cw")]) >= n and len(got[(arm, "sw")]) >= n, 60)
+        time.sleep(1.5)
+        with lock:
+            for arm in ARMS:
+                cws = sorted(got[(arm, "cw")], key=lambda m: m.segment_id)
+                statuses = [m.status for m in cws]
+                want = [m == "1" for m in expected[arm]]
+                check(f"/{arm}: one CostWeights per movement of its own arm",
+                      len(cws) == len(want), f"{len(cws)} for {len(want)} movements")
+                ok = len(cws) == len(want) and all(
+                    (s in (CostWeights.STATUS_CONVERGED, CostWeights.STATUS_MAX_ITERATIONS))
+                    == w for s, w in zip(statuses, want))
+                check(f"/{arm}: pointing movements identified, returns rejected", ok,
+                      str(statuses))
+                sws = got[(arm, "sw")]
+                check(f"/{arm}: a SubjectWeights per movement", len(sws) == len(want),
+                      f"{len(sws)}")
+                if sws:
+                    check(f"/{arm}: its estimate pools its own pointing movements",
+                          sws[-1].movements_used == sum(want),
+                          f"{sws[-1].movements_used} for {sum(want)}")
+            names = {s.name for d in got["diag"] for s in d.status}
+        for arm in ARMS:
+            check(f"diagnostics of /{arm}/rioc", f"/{arm}/rioc: identification" in names,
+                  str(sorted(names)))
+    finally:
+        for arm in ARMS:
+            if procs[arm].poll() is None:
+                procs[arm].send_signal(signal.SIGINT)
+        for arm in ARMS:
+            try:
+                codes[arm] = procs[arm].wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                procs[arm].kill()
+                codes[arm] = "killed after 30 s"
+            logs[arm].close()
+        executor.shutdown()
+        spinner.join(timeout=10)
+        node.destroy_node()
+        rclpy.shutdown()
+    for arm in ARMS:
+        text = open(f"{a.log_dir}/node_{arm}.log").read()
+        check(f"/{arm}/rioc exits cleanly", codes[arm] == 0, f"exit {codes[arm]}")
+        check(f"/{arm}/rioc reads /{arm}/joint_states",
+              f"node /{arm}/rioc on domain" in text and f"/{arm}/joint_states ->" in text)
+    passed = sum(RESULTS)
+    failed = len(RESULTS) - passed
+    print(f"two arms: {passed} passed, {failed} failed", flush=True)
+    if failed:
+        for arm in ARMS:
+            print(f"---- node {arm} log ----")
+            print(open(f"{a.log_dir}/node_{arm}.log").read()[-4000:])
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
