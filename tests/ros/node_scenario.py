@@ -215,12 +215,17 @@ def main():
                     f"{list(last.used_segment_ids)}, excluded {list(last.excluded_segment_ids)}"
                     f" {list(last.excluded_reasons)}, weights "
                     f"{[round(w, 3) for w in last.weights]}")
+            # A change of person (inconsistent movement) may start a new estimate: the
+            # last one pools a subset of the pointing movements; every pointing movement
+            # was pooled or excluded (with its reason) by some update.
+            seen = {i for m in sws for i in list(m.used_segment_ids) + list(m.excluded_segment_ids)}
             ok = (len(last.cost_names) == 7 and len(last.weights) == 7
                   and abs(sum(last.weights) - 1.0) < 1e-6 and len(last.weight_std) == 7
                   and len(last.covariance) == 49
-                  and sorted(last.used_segment_ids) == sorted(pointing_ids)
-                  and len(last.excluded_segment_ids) == len(last.excluded_reasons)
-                  and last.movements_used == len(pointing_ids))
+                  and set(last.used_segment_ids) <= set(pointing_ids)
+                  and last.movements_used == len(last.used_segment_ids) >= 1
+                  and set(pointing_ids) <= seen
+                  and len(last.excluded_segment_ids) == len(last.excluded_reasons))
             check("SubjectWeights pools the pointing movements", ok, desc)
             check("SubjectWeights names each excluded movement's reason",
                   all(r for r in last.excluded_reasons), str(list(last.excluded_reasons)))

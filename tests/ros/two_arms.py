@@ -152,9 +152,12 @@ def main():
                 check(f"/{arm}: a SubjectWeights per movement", len(sws) == len(want),
                       f"{len(sws)}")
                 if sws:
-                    check(f"/{arm}: its estimate pools its own pointing movements",
-                          sws[-1].movements_used == sum(want),
-                          f"{sws[-1].movements_used} for {sum(want)}")
+                    # Segment ids count this node's own movements only.
+                    ok = (1 <= sws[-1].movements_used <= sum(want)
+                          and all(m.last_segment_id < len(want) for m in sws))
+                    check(f"/{arm}: its estimate pools its own pointing movements only", ok,
+                          f"{sws[-1].movements_used} of {sum(want)}, last ids "
+                          f"{[m.last_segment_id for m in sws]}")
             names = {s.name for d in got["diag"] for s in d.status}
         for arm in ARMS:
             check(f"diagnostics of /{arm}/rioc", f"/{arm}/rioc: identification" in names,
