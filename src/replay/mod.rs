@@ -7,10 +7,13 @@
 pub mod figure;
 pub mod play;
 
-use crate::bag::{self, BagError, BagWriter, Qos};
+use crate::bag::{self, BagError, BagWriter};
+use crate::ioc::pool::PoolError;
 use crate::msgs::{CostWeights, DiagnosticArray, JointState, JointTrajectory};
 use crate::pipeline::outputs::{self, Health};
-use crate::pipeline::{Pipeline, SegmentIdentifier, SegmentResult, Tally, Work};
+use crate::pipeline::{
+    Pipeline, SegmentIdentifier, SegmentResult, SubjectStage, SubjectUpdate, Tally, Work,
+};
 use crate::report::{Report, SegmentStatus};
 use crate::segment::SegmenterStats;
 use std::path::{Path, PathBuf};
@@ -20,6 +23,8 @@ use std::path::{Path, PathBuf};
 pub enum ReplayError {
     #[error("reading the bag: {0}")]
     Read(#[source] BagError),
+    #[error("pooled estimate: {0}")]
+    Subject(#[source] PoolError),
     #[error("recording to {}: {source}", path.display())]
     Record {
         path: PathBuf,
@@ -40,6 +45,7 @@ pub struct ReplayOptions {
     pub reconstruction_topic: String,
     pub diagnostics_topic: String,
     pub frame_id: String,
+    /// Fully qualified node name (diagnostics).
     pub node_name: String,
     pub progress: bool,
 }
@@ -53,7 +59,7 @@ impl Default for ReplayOptions {
             reconstruction_topic: "/rioc/reconstruction".into(),
             diagnostics_topic: "/diagnostics".into(),
             frame_id: String::new(),
-            node_name: "rioc".into(),
+            node_name: "/rioc".into(),
             progress: false,
         }
     }
@@ -76,14 +82,19 @@ pub struct ReplayOutcome {
     /// The joint names the messages carried (the first few distinct ones, sorted), to hint
     /// at `segmenter.joint_names` when they do not match.
     pub joint_names_seen: Vec<String>,
+    /// The person's pooled estimate after each segment, in segment-id order (empty
+    /// without a subject stage).
+    pub subject: Vec<SubjectUpdate>,
 }
 
 impl ReplayOutcome {
     pub fn report(&self) -> Report {
-        Report {
-            run: Default::default(),
+        let mut report = Report {
             segments: self.results.iter().map(|r| r.report.clone()).collect(),
-        }
+            ..Report::default()
+        };
+        report.set_subject(&self.subject);
+        report
     }
 }
 
@@ -99,11 +110,22 @@ struct Recorder {
 impl Recorder {
     fn create(path: &Path, opts: &ReplayOptions) -> Result<Self, BagError> {
         let mut writer = BagWriter::create_bag(path)?;
-        let input = writer.add_channel_with_qos::<JointState>(&opts.topic, Qos::sensor_data(10))?;
-        let weights = writer
-            .add_channel_with_qos::<CostWeights>(&opts.cost_weights_topic, Qos::latched(100))?;
-        let trajectory = writer.add_channel::<JointTrajectory>(&opts.reconstruction_topic)?;
-        let diagnostics = writer.add_channel::<DiagnosticArray>(&opts.diagnostics_topic)?;
+        // Types and QoS as the node's table (src/ros/topics.rs) has them.
+        use crate::ros::topics::{qos, Endpoint};
+        let input =
+            writer.add_channel_with_qos::<JointState>(&opts.topic, qos(Endpoint::JointStates))?;
+        let weights = writer.add_channel_with_qos::<CostWeights>(
+            &opts.cost_weights_topic,
+            qos(Endpoint::CostWeights),
+        )?;
+        let trajectory = writer.add_channel_with_qos::<JointTrajectory>(
+            &opts.reconstruction_topic,
+            qos(Endpoint::Reconstruction),
+        )?;
+        let diagnostics = writer.add_channel_with_qos::<DiagnosticArray>(
+            &opts.diagnostics_topic,
+            qos(Endpoint::Diagnostics),
+        )?;
         Ok(Self {
             path: path.to_path_buf(),
             writer,
@@ -118,8 +140,20 @@ impl Recorder {
 /// Replays `bag_path` through `pipeline`, identifying pointing movements in line.
 pub fn replay(
     bag_path: &Path,
+    pipeline: Pipeline,
+    identifier: &dyn SegmentIdentifier,
+    opts: &ReplayOptions,
+) -> Result<ReplayOutcome, ReplayError> {
+    replay_pooled(bag_path, pipeline, identifier, None, opts)
+}
+
+/// [`replay`] with the person's pooled estimate: every result goes through `subject`,
+/// whose updates land in [`ReplayOutcome::subject`].
+pub fn replay_pooled(
+    bag_path: &Path,
     mut pipeline: Pipeline,
     identifier: &dyn SegmentIdentifier,
+    mut subject: Option<&mut SubjectStage>,
     opts: &ReplayOptions,
 ) -> Result<ReplayOutcome, ReplayError> {
     let read = bag::read_joint_states(bag_path, &opts.topic).map_err(ReplayError::Read)?;
@@ -142,6 +176,7 @@ pub fn replay(
         bar
     });
     let mut results = Vec::new();
+    let mut updates = Vec::new();
     let mut tally = Tally::default();
     let mut drop_examples = Vec::new();
     let names = pipeline.joint_names().clone();
@@ -160,6 +195,9 @@ pub fn replay(
                 }
             };
             tally.record(&r);
+            if let Some(stage) = subject.as_deref_mut() {
+                updates.extend(stage.push(&r).map_err(ReplayError::Subject)?);
+            }
             if let Some(rec) = recorder.as_mut() {
                 let fail = |source| ReplayError::Record {
                     path: rec.path.clone(),
@@ -217,6 +255,9 @@ pub fn replay(
     }
     let work = pipeline.finish();
     handle(&pipeline, work, last_log_time, &mut recorder)?;
+    if let Some(stage) = subject.as_deref_mut() {
+        updates.extend(stage.finish());
+    }
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
@@ -227,6 +268,8 @@ pub fn replay(
             segmenter: segmenter.clone(),
             messages: pipeline.messages(),
             last_drop: drop_examples.last().cloned(),
+            noise_deg: pipeline.noise_deg(),
+            joint_names: names.clone(),
             ..Health::default()
         };
         let diag = outputs::diagnostics(&health, &opts.node_name, last_log_time as f64 * 1e-9);
@@ -249,6 +292,7 @@ pub fn replay(
         damage: read.damage,
         undecodable: read.undecodable.len(),
         joint_names_seen: names_seen.into_iter().collect(),
+        subject: updates,
     })
 }
 
