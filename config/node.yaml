@@ -15,14 +15,14 @@ rioc:
     segmenter:                    # tests are in units of the measured joint noise; absolute values are floors/caps
       joint_names: [shoulder, elbow]  # JointState names of the two joints (order free)
       speed_window: 0.1           # centred smoothing window [s] ...
-      min_window_samples: 7       # ... widened to hold this many samples at low rates
+      min_window_samples: 5       # ... widened to hold this many samples at low rates
       onset_sigmas: 6.0           # onset: smoothed posture this many noise std away from the rest posture
       still_sigmas: 3.0           # at rest: every joint's slope within this many noise std
       settle_window: 0.25         # cap of the trailing window of the stillness test (slow movements) [s]
       rest_window: 0.5            # rest posture: mean over at most this trailing time [s]
       onset_speed: 2.0            # cap: a smoothed speed above this always counts as motion [rad/s]
       offset_speed: 0.45          # cap: not at rest while the smoothed speed is above this [rad/s]
-      offset_hold: 0.1            # a movement ends after this long at rest [s]
+      offset_hold: 0.075          # a movement ends after this long at rest [s] (30 Hz: 150 ms pauses)
       rest_speed: 0.03            # fallback refinement: "near zero" speed floor [rad/s] ...
       rest_fraction: 0.03         # ... or this fraction of the peak speed, if larger
       precise_rest_noise: 0.001   # clean angles (3 noise std below this): boundaries exact on the angles [rad]

@@ -3,8 +3,8 @@
 //! corpus covers every variation, the scoring is right on detectors whose score is known,
 //! and one regression test per scenario class feeds it through the segmenter.
 //!
-//! Classes the segmenter of today fails are ignored with "needs adaptive segmenter
-//! (issue 7)"; run them with `cargo test --test segment_corpus -- --ignored`.
+//! Classes the segmenter of today fails are ignored with "fails with the segmenter of
+//! today (issue 7 ...)"; run them with `cargo test --test segment_corpus -- --ignored`.
 
 use rioc::arm::{ArmConfig, ArmModel};
 use rioc::bench::segment::{self, SegmentBenchArgs};
@@ -495,37 +495,34 @@ macro_rules! class_tests {
 }
 
 class_tests! {
-    #[ignore = "needs adaptive segmenter (issue 7)"]
     class_baseline => Baseline;
-    #[ignore = "needs adaptive segmenter (issue 7)"]
+    #[ignore = "fails with the segmenter of today (issue 7: DOC movements split, 30 Hz)"]
     class_small_movements => SmallMovements;
-    #[ignore = "needs adaptive segmenter (issue 7)"]
+    #[ignore = "fails with the segmenter of today (issue 7: DOC movements split, 30 Hz)"]
     class_large_movements => LargeMovements;
-    #[ignore = "needs adaptive segmenter (issue 7)"]
+    #[ignore = "fails with the segmenter of today (issue 7: DOC movements split, 30 Hz)"]
     class_slow_movements => SlowMovements;
-    #[ignore = "needs adaptive segmenter (issue 7)"]
+    #[ignore = "fails with the segmenter of today (issue 7: DOC movements split, 30 Hz)"]
     class_fast_movements => FastMovements;
-    #[ignore = "needs adaptive segmenter (issue 7)"]
+    #[ignore = "fails with the segmenter of today (issue 7: DOC movements split, 30 Hz)"]
     class_starts_near_the_bar => StartsNearTheBar;
-    #[ignore = "needs adaptive segmenter (issue 7)"]
+    #[ignore = "fails with the segmenter of today (issue 7: DOC movements split, 30 Hz)"]
     class_returns_near_the_bar => ReturnsNearTheBar;
-    #[ignore = "needs adaptive segmenter (issue 7)"]
+    #[ignore = "fails with the segmenter of today (issue 7: DOC movements split, 30 Hz)"]
     class_short_pauses => ShortPauses;
-    #[ignore = "needs adaptive segmenter (issue 7)"]
+    #[ignore = "fails with the segmenter of today (issue 7: DOC movements split, 30 Hz)"]
     class_low_rate => LowRate;
-    #[ignore = "needs adaptive segmenter (issue 7)"]
     class_high_rate => HighRate;
-    #[ignore = "needs adaptive segmenter (issue 7)"]
+    #[ignore = "fails with the segmenter of today (issue 7: DOC movements split, 30 Hz)"]
     class_velocities => Velocities;
-    #[ignore = "needs adaptive segmenter (issue 7)"]
+    #[ignore = "fails with the segmenter of today (issue 7: DOC movements split, 30 Hz)"]
     class_drift_and_long_rests => DriftAndLongRests;
-    #[ignore = "needs adaptive segmenter (issue 7)"]
+    #[ignore = "fails with the segmenter of today (issue 7: DOC movements split, 30 Hz)"]
     class_other_arm => OtherArm;
-    #[ignore = "needs adaptive segmenter (issue 7)"]
     class_minimum_jerk => MinimumJerk;
-    #[ignore = "needs adaptive segmenter (issue 7)"]
+    #[ignore = "fails with the segmenter of today (issue 7: DOC movements split, 30 Hz)"]
     class_joint_order => JointOrder;
-    #[ignore = "needs adaptive segmenter (issue 7)"]
+    #[ignore = "fails with the segmenter of today (issue 7: DOC movements split, 30 Hz)"]
     class_other_movements => OtherMovements;
 }
 
@@ -557,6 +554,7 @@ fn a_small_bench_run_gives_the_table_and_names_its_targets() {
         rest_hours: 0.05,
         segmenter_params: Some(repo().join("config/node.yaml")),
         json: Some(json.clone()),
+        dump: None,
     };
     let b = segment::bench(&args).expect("bench");
     assert_eq!(b.all.tally.sessions, 4);

@@ -52,6 +52,10 @@ pub struct SegmentBenchArgs {
     /// Write the table as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Write every session's labels, detections and matching here (JSON lines), to look
+    /// into the misses.
+    #[arg(long)]
+    pub dump: Option<PathBuf>,
 }
 
 /// Noise at or below which recall and precision must reach the targets (deg).
@@ -168,6 +172,16 @@ pub fn detect(
     target: PointingTarget,
     session: &Session,
 ) -> anyhow::Result<(Vec<Detection>, u64)> {
+    let (d, _, dropped) = detect_with_reasons(settings, target, session)?;
+    Ok((d, dropped))
+}
+
+/// [`detect`], with each detection's rejection reason (`None` when accepted).
+pub fn detect_with_reasons(
+    settings: &SegmenterSettings,
+    target: PointingTarget,
+    session: &Session,
+) -> anyhow::Result<(Vec<Detection>, Vec<Option<String>>, u64)> {
     let mut settings = settings.clone();
     settings.joint_names = session.sensor.joints.clone();
     let mut segmenter = Segmenter::new(settings, target).context("segmenter settings")?;
@@ -195,7 +209,61 @@ pub fn detect(
             pointing: matches!(s.verdict, Verdict::Pointing),
         })
         .collect();
-    Ok((detections, dropped))
+    let reasons = segments
+        .iter()
+        .map(|s| match &s.verdict {
+            Verdict::Pointing => None,
+            Verdict::Rejected(r) => Some(format!(
+                "{r} [noise {:.3} {:.3} deg]",
+                s.noise_deg[0], s.noise_deg[1]
+            )),
+        })
+        .collect();
+    Ok((detections, reasons, dropped))
+}
+
+/// One JSON line of `--dump`: a session's sensor, labels, detections and outcomes.
+fn dump_session(
+    w: &mut impl std::io::Write,
+    session: &Session,
+    detections: &[Detection],
+    reasons: &[Option<String>],
+    score: &crate::recording::scenario::SessionScore,
+) -> anyhow::Result<()> {
+    // The noise-free speed (rad/s, every 50 ms) over the pointing movements not accepted.
+    let truth: Vec<Vec<(f64, f64)>> = session
+        .labels
+        .iter()
+        .zip(&score.outcomes)
+        .map(|(l, (o, _))| {
+            if l.kind != LabelKind::Pointing || *o == crate::recording::scenario::Outcome::Pointing
+            {
+                return Vec::new();
+            }
+            let n = ((l.end - l.start + 0.4) / 0.05).ceil() as usize;
+            (0..=n)
+                .map(|i| {
+                    let t = l.start - 0.2 + 0.05 * i as f64;
+                    let (_, v) = session.truth_at(t);
+                    (t, v[0].hypot(v[1]))
+                })
+                .collect()
+        })
+        .collect();
+    let line = serde_json::json!({
+        "truth": truth,
+        "seed": session.seed,
+        "rate_hz": session.sensor.rate_hz,
+        "noise_deg": session.sensor.noise_deg,
+        "drift_deg_per_min": session.drift_deg_per_min,
+        "labels": session.labels,
+        "detections": detections,
+        "reasons": reasons,
+        "outcomes": score.outcomes,
+        "unmatched": score.unmatched,
+    });
+    writeln!(w, "{line}").context("cannot write --dump")?;
+    Ok(())
 }
 
 fn key(v: f64) -> String {
@@ -267,6 +335,12 @@ pub fn bench(args: &SegmentBenchArgs) -> anyhow::Result<SegmentBench> {
     let mut by_group: BTreeMap<String, Group> = BTreeMap::new();
     let mut dropped_samples = 0;
     let mut total_s = 0.0;
+    let mut dump = match &args.dump {
+        Some(p) => Some(std::io::BufWriter::new(
+            std::fs::File::create(p).with_context(|| format!("cannot write {}", p.display()))?,
+        )),
+        None => None,
+    };
     for k in 0..args.sessions {
         let seed = args.seed.wrapping_mul(1_000_003).wrapping_add(k as u64);
         if tty {
@@ -275,10 +349,13 @@ pub fn bench(args: &SegmentBenchArgs) -> anyhow::Result<SegmentBench> {
         let session = generator
             .session(seed)
             .with_context(|| format!("generating session {k} (seed {seed})"))?;
-        let (detections, dropped) = detect(&segmenter, target, &session)?;
+        let (detections, reasons, dropped) = detect_with_reasons(&segmenter, target, &session)?;
         dropped_samples += dropped;
         total_s += session.duration;
         let score = match_session(&session.labels, &detections);
+        if let Some(w) = dump.as_mut() {
+            dump_session(w, &session, &detections, &reasons, &score)?;
+        }
         let mut t = Tally::default();
         t.add(&session.labels, &detections, &score);
         t.rest_s = session.rest_s;
