@@ -2,6 +2,6 @@
 //! `benches/`: they compare our solver with an external reference in one run.
 
 pub mod doc;
-pub mod segment;
 pub mod pool;
+pub mod segment;
 pub mod session;
