@@ -254,7 +254,7 @@ pub fn replay_pooled(
     }
     let work = pipeline.finish();
     handle(&pipeline, work, last_log_time, &mut recorder)?;
-    if let Some(stage) = subject.as_deref_mut() {
+    if let Some(stage) = subject.as_mut() {
         updates.extend(stage.finish());
     }
     if let Some(b) = &bar {
