@@ -3,7 +3,9 @@
 use super::{check_bar_reachable, check_output_dir, check_output_file, Finish};
 use crate::config::{load_arm_setup, ArmSetup};
 use crate::pipeline::{IocIdentifier, Pipeline};
-use crate::replay::{replay, summary_table, ReplayOptions, ReplayOutcome};
+use crate::pipeline::SubjectStage;
+use crate::replay::subject::{subject_summary, subject_table};
+use crate::replay::{replay_pooled, summary_table, ReplayOptions, ReplayOutcome};
 use crate::report::SegmentStatus;
 use crate::report::{Report, RunInfo};
 use crate::ros::{parse_ros_args, RosArgs};
@@ -139,7 +141,11 @@ pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<Finish> {
         node_name: ros.node_name.clone(),
         progress: std::io::stderr().is_terminal(),
     };
-    let outcome = replay(&args.bag, pipeline, &id, &opts)?;
+    let mut pool_ioc = ros.params.ioc.clone();
+    pool_ioc.ipm = setup.solver.clone();
+    let mut stage = SubjectStage::new(&setup.arm, &pool_ioc, &ros.params.pool, ros.params.bar_x)
+        .context("parameters pool.*")?;
+    let outcome = replay_pooled(&args.bag, pipeline, &id, Some(&mut stage), &opts)?;
     for e in &outcome.drop_examples {
         eprintln!("dropped {e}");
     }
@@ -168,6 +174,8 @@ pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<Finish> {
         eprintln!("note: {names_hint}");
     }
     print!("{}", summary_table(&outcome));
+    print!("{}", subject_table(&outcome.subject));
+    print!("{}", subject_summary(outcome.subject.last()));
     if let Some(path) = &args.report {
         let mut params = ros.params.clone();
         params.ioc.ipm = setup.solver.clone();

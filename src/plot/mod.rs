@@ -1,6 +1,8 @@
 //! SVG figures (plotters) of an identification: observed vs reconstructed joint angles, and
 //! the identified weights with their standard deviations as error bars.
 
+pub mod convergence;
+
 use plotters::coord::ranged1d::SegmentValue;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};

@@ -2,10 +2,12 @@
 //! in-process and as fast as the identification allows.
 //!
 //! Submodules: [`play`] publishes a bag's joint states on DDS at the recorded timing
-//! (`rioc play`); [`figure`] draws one SVG per identified segment (`rioc replay --plot`).
+//! (`rioc play`); [`figure`] draws one SVG per identified segment (`rioc replay --plot`);
+//! [`subject`] writes the person's pooled estimate as text.
 
 pub mod figure;
 pub mod play;
+pub mod subject;
 
 use crate::bag::{self, BagError, BagWriter, Qos};
 use crate::ioc::pool::PoolError;
