@@ -16,9 +16,10 @@ pub struct IdentifyArgs {
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Observed movement: CSV with header `t,shoulder,elbow` (s, rad); the whole file is
-    /// the movement.
-    #[arg(long)]
-    pub input: PathBuf,
+    /// the movement. Repeat it for several movements of one person (segments 0..n-1 in
+    /// the order given), pooled into the report's `subject`; `--plot` is then a folder.
+    #[arg(long, required = true)]
+    pub input: Vec<PathBuf>,
     /// x coordinate of the vertical bar the fingertip ends on (m).
     #[arg(long, value_parser = parse_finite, allow_hyphen_values = true)]
     pub bar_x: f64,
@@ -43,6 +44,12 @@ pub const MAX_NODES_PER_SAMPLE: usize = 4;
 /// Runs `rioc identify`. The report is written whatever the status; the command is
 /// [`Finish::Success`] only when the identification converged.
 pub fn run(args: &IdentifyArgs) -> anyhow::Result<Finish> {
+    if args.input.len() > 1 {
+        return super::identify_pool::run(args);
+    }
+    let Some(input) = args.input.first() else {
+        bail!("--input: at least one CSV file is required");
+    };
     if let Some(out) = &args.out {
         check_output_file("--out", out)?;
     }
@@ -56,7 +63,7 @@ pub fn run(args: &IdentifyArgs) -> anyhow::Result<Finish> {
         settings.validate().context("--nodes")?;
     }
     check_bar_reachable("--bar-x", args.bar_x, &cfg)?;
-    let obs = csv::read_observation(&args.input)?;
+    let obs = csv::read_observation(input)?;
     let max_nodes = MAX_NODES_PER_SAMPLE * obs.t.len();
     if settings.nodes > max_nodes {
         bail!(
@@ -64,7 +71,7 @@ pub fn run(args: &IdentifyArgs) -> anyhow::Result<Finish> {
              a finer grid than the data only costs time",
             settings.nodes,
             obs.t.len(),
-            args.input.display()
+            input.display()
         );
     }
     let fit = ioc::FitSettings::default();
@@ -92,7 +99,7 @@ pub fn run(args: &IdentifyArgs) -> anyhow::Result<Finish> {
     if let Some(path) = &args.plot {
         let title = format!(
             "{} ({}, {})",
-            args.input.display(),
+            input.display(),
             id.report.method.as_str(),
             status_text(&id)
         );

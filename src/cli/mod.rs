@@ -7,6 +7,7 @@ pub mod bench;
 pub mod config;
 pub mod doc;
 pub mod identify;
+pub mod identify_pool;
 pub mod node;
 pub mod synth;
 

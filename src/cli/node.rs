@@ -2,8 +2,8 @@
 
 use super::{check_bar_reachable, check_output_dir, check_output_file, Finish};
 use crate::config::{load_arm_setup, ArmSetup};
-use crate::pipeline::{IocIdentifier, Pipeline};
 use crate::pipeline::SubjectStage;
+use crate::pipeline::{IocIdentifier, Pipeline};
 use crate::replay::subject::{subject_summary, subject_table};
 use crate::replay::{replay_pooled, summary_table, ReplayOptions, ReplayOutcome};
 use crate::report::SegmentStatus;

@@ -119,7 +119,10 @@ pub fn render_convergence_svg(figure: &ConvergenceFigure) -> Result<String, Plot
                     .map(|(x, s)| (x, (w(s) - d(s)).max(0.0))),
             );
             chart
-                .draw_series(std::iter::once(Polygon::new(band, color.mix(0.15).filled())))
+                .draw_series(std::iter::once(Polygon::new(
+                    band,
+                    color.mix(0.15).filled(),
+                )))
                 .map_err(draw_err)?;
             let line: Vec<(f64, f64)> = xs.zip(&figure.steps).map(|(x, s)| (x, w(s))).collect();
             chart
@@ -188,7 +191,12 @@ mod tests {
     fn renders_one_line_per_weight() {
         let svg = render_convergence_svg(&figure(3)).expect("render");
         assert!(svg.starts_with("<svg"));
-        for text in ["pooled test", "torque", "jerk", "after movement (segment id)"] {
+        for text in [
+            "pooled test",
+            "torque",
+            "jerk",
+            "after movement (segment id)",
+        ] {
             assert!(svg.contains(text), "missing {text}");
         }
     }
