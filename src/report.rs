@@ -287,68 +287,36 @@ pub struct Report {
     /// One entry per update of the estimate (after each segment, pooled or not), in
     /// segment-id order.
     #[serde(default)]
-    pub subject_history: Vec<SubjectHistoryEntry>,
+    pub subject_history: Vec<SubjectReport>,
 }
 
-/// One update of the person's estimate in the report: the `"subject"` object's fields
-/// (weights empty while nothing is pooled) and what the update did.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SubjectHistoryEntry {
-    #[serde(flatten)]
-    pub estimate: SubjectReport,
-    /// Why the estimate changed or not (e.g. the movement's exclusion, a new estimate).
-    #[serde(default)]
-    pub reason: String,
-    /// The triggering movement's weights fitted alone (same start-posture model); empty
-    /// when it was not fitted.
-    #[serde(default)]
-    pub own_weights: BTreeMap<String, f64>,
-    #[serde(default)]
-    pub doc_solves: u32,
-    #[serde(default)]
-    pub solve_time_s: f64,
-}
-
-impl SubjectHistoryEntry {
-    /// The entry of one update (also when it carries no estimate yet).
-    pub fn from_update(u: &SubjectUpdate) -> Self {
-        let estimate = u.report().unwrap_or_else(|| SubjectReport {
-            estimate_id: u.estimate_id,
-            movements_used: u.movements_used,
-            used: u.used_segment_ids.clone(),
-            excluded: u.excluded.clone(),
-            weights: BTreeMap::new(),
-            weight_std: BTreeMap::new(),
-            covariance: Vec::new(),
-            singular_values: Vec::new(),
-            condition: None,
-            consistency: u
-                .consistency
-                .iter()
-                .map(|c| ReportConsistency {
-                    id: c.id,
-                    statistic: c.statistic,
-                    p_value: c.p_value,
-                    consistent: c.consistent,
-                })
-                .collect(),
-            rmse_deg: BTreeMap::new(),
-            last_segment_id: u.last_segment_id,
-            status: u.status,
-        });
-        Self {
-            estimate,
-            reason: u.reason.clone(),
-            own_weights: u
-                .cost_names
-                .iter()
-                .cloned()
-                .zip(u.own_weights.iter().copied())
-                .collect(),
-            doc_solves: u.doc_solves,
-            solve_time_s: u.solve_time_s,
-        }
-    }
+/// The report's `"subject_history"` entry of one update: the `"subject"` object's shape,
+/// also before anything is pooled (weights, covariance and `rmse_deg` then empty).
+pub fn subject_history_entry(u: &SubjectUpdate) -> SubjectReport {
+    u.report().unwrap_or_else(|| SubjectReport {
+        estimate_id: u.estimate_id,
+        movements_used: u.movements_used,
+        used: u.used_segment_ids.clone(),
+        excluded: u.excluded.clone(),
+        weights: BTreeMap::new(),
+        weight_std: BTreeMap::new(),
+        covariance: Vec::new(),
+        singular_values: Vec::new(),
+        condition: None,
+        consistency: u
+            .consistency
+            .iter()
+            .map(|c| ReportConsistency {
+                id: c.id,
+                statistic: c.statistic,
+                p_value: c.p_value,
+                consistent: c.consistent,
+            })
+            .collect(),
+        rmse_deg: BTreeMap::new(),
+        last_segment_id: u.last_segment_id,
+        status: u.status,
+    })
 }
 
 impl Report {
@@ -356,10 +324,7 @@ impl Report {
     /// updates in the order they were applied.
     pub fn set_subject(&mut self, updates: &[SubjectUpdate]) {
         self.subject = updates.last().and_then(SubjectUpdate::report);
-        self.subject_history = updates
-            .iter()
-            .map(SubjectHistoryEntry::from_update)
-            .collect();
+        self.subject_history = updates.iter().map(subject_history_entry).collect();
     }
 }
 

@@ -17,7 +17,7 @@ use crate::plot::convergence::{write_convergence_svg, ConvergenceFigure, Converg
 use crate::plot::{self};
 use crate::replay::subject::{subject_summary, subject_table};
 use crate::report::SubjectReport;
-use crate::report::{Report, RunInfo, SegmentReport, SegmentStatus, SubjectHistoryEntry};
+use crate::report::{Report, RunInfo, SegmentReport, SegmentStatus};
 use anyhow::{bail, Context};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
@@ -40,7 +40,7 @@ pub struct PooledReport {
     pub run: RunInfo,
     pub segments: Vec<InputSegment>,
     pub subject: Option<SubjectReport>,
-    pub subject_history: Vec<SubjectHistoryEntry>,
+    pub subject_history: Vec<SubjectReport>,
 }
 
 /// What the pooled identification of several inputs produced.
