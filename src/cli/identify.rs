@@ -36,9 +36,11 @@ pub struct IdentifyArgs {
     pub config: Option<PathBuf>,
     /// Observed movement: CSV with header `t,shoulder,elbow` (s, rad), one movement with
     /// optional rests before and after it (they give the noise and the start posture and
-    /// are trimmed; `rioc synth` writes 0.3 s of each).
-    #[arg(long)]
-    pub input: PathBuf,
+    /// are trimmed; `rioc synth` writes 0.3 s of each). Repeat it for several movements of
+    /// one person (segments 0..n-1 in the order given), pooled into the report's `subject`;
+    /// `--plot` is then a folder.
+    #[arg(long, required = true)]
+    pub input: Vec<PathBuf>,
     /// x coordinate of the vertical bar the fingertip ends on (m).
     #[arg(long, value_parser = parse_finite, allow_hyphen_values = true)]
     pub bar_x: f64,
@@ -73,6 +75,12 @@ pub const MAX_NODES_PER_SAMPLE: usize = 4;
 /// Runs `rioc identify`. The report is written whatever the status; the command is
 /// [`Finish::Success`] only when the identification converged.
 pub fn run(args: &IdentifyArgs) -> anyhow::Result<Finish> {
+    if args.input.len() > 1 {
+        return super::identify_pool::run(args);
+    }
+    let Some(input) = args.input.first() else {
+        bail!("--input: at least one CSV file is required");
+    };
     if let Some(out) = &args.out {
         check_output_file("--out", out)?;
     }
@@ -92,9 +100,9 @@ pub fn run(args: &IdentifyArgs) -> anyhow::Result<Finish> {
     fit.validate().context("--model-tolerance-deg")?;
     let noise = noise_option(&args.noise_deg)?;
     check_bar_reachable("--bar-x", args.bar_x, &cfg)?;
-    let obs = csv::read_observation(&args.input)?;
-    let examined = examine_file(&args.input, &obs, &cfg, args.bar_x, noise)?;
-    check_nodes(&settings, &examined.movement, &args.input)?;
+    let obs = csv::read_observation(input)?;
+    let examined = examine_file(input, &obs, &cfg, args.bar_x, noise)?;
+    check_nodes(&settings, &examined.movement, input)?;
     let id = identify_examined(&cfg, &settings, &fit, &examined, args.bar_x, args.method);
 
     let report = Report {
@@ -119,7 +127,7 @@ pub fn run(args: &IdentifyArgs) -> anyhow::Result<Finish> {
     if let Some(path) = &args.plot {
         let title = format!(
             "{} ({}, {})",
-            args.input.display(),
+            input.display(),
             id.report.method.as_str(),
             status_text(&id)
         );
