@@ -57,7 +57,10 @@ impl SegmentIdentifier for IocIdentifier {
         // `identify` reports failures as statuses; a panic would be a bug, and must not
         // take the node or the replay down with it.
         let run = catch_unwind(AssertUnwindSafe(|| {
-            ioc::identify_span(
+            // The same start-posture model as the pooled estimate: q_0 fitted with the rest
+            // before onset as its prior.
+            let prior = super::subject::prior_from_rest(segment.rest_before, segment.noise_deg);
+            ioc::identify_with_prior(
                 &self.config,
                 &self.settings,
                 &self.fit,
@@ -66,6 +69,7 @@ impl SegmentIdentifier for IocIdentifier {
                 self.method,
                 measured_noise(segment),
                 span,
+                prior.as_ref(),
             )
         }));
         match run {

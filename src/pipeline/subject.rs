@@ -22,6 +22,7 @@ use crate::ioc::pool::estimator::SegmentInput;
 use crate::ioc::pool::{PoolError, PoolMovement, PoolSettings, RestPrior, SubjectEstimator};
 use crate::ioc::{IocSettings, Observation};
 use crate::report::SegmentStatus;
+use crate::segment::RestPosture;
 
 pub use crate::ioc::pool::SubjectUpdate;
 
@@ -116,11 +117,17 @@ pub fn segment_input(result: &SegmentResult, bar_x: f64, nodes: usize) -> Segmen
 /// The start-posture prior of a result: the rest before onset, its spread the measured
 /// noise (both joints pooled, rad^2); `None` without a usable rest.
 pub fn rest_prior(result: &SegmentResult) -> Option<RestPrior> {
-    let rest = result.rest_before?;
+    prior_from_rest(result.rest_before, result.noise_deg)
+}
+
+/// The start-posture prior from a segment's rest before onset and its measured noise (deg
+/// per joint); `None` without a usable rest.
+pub fn prior_from_rest(rest: Option<RestPosture>, noise_deg: [f64; 2]) -> Option<RestPrior> {
+    let rest = rest?;
     if rest.samples == 0 || !rest.mean.iter().all(|v| v.is_finite()) {
         return None;
     }
-    let n = result.noise_deg;
+    let n = noise_deg;
     let variance = n
         .iter()
         .all(|v| v.is_finite() && *v > 0.0)
