@@ -190,8 +190,7 @@ pub fn run(args: &PoolBenchArgs) -> anyhow::Result<()> {
                     let m = mahalanobis(u, &w);
                     if m.is_finite() {
                         counted[a] += 1;
-                        covered[a] +=
-                            usize::from(fdist::chi2_survival(m, NUM_GAMMA as f64) >= 0.05);
+                        covered[a] += usize::from(fdist::chi2_survival(m, NUM_GAMMA) >= 0.05);
                     }
                 }
             }

@@ -145,14 +145,25 @@ def main():
         names = ["shoulder", "elbow"]
         q0 = list(recording[0][1].position)
         q0 = [q0[recording[0][1].name.index("shoulder")], q0[recording[0][1].name.index("elbow")]]
-        t = t0 - 3.0
-        for _ in range(5):
-            pub_rel.publish(joint_state(t, names, q0)); t += 0.01
-            pub_rel.publish(joint_state(t, names, [math.nan, q0[1]])); t += 0.01
-            pub_rel.publish(joint_state(t, names, [q0[0]])); t += 0.01
-            pub_rel.publish(joint_state(t, ["hip", "knee"], q0)); t += 0.01
-            pub_rel.publish(joint_state(t - 0.5, names, q0)); t += 0.01
-            time.sleep(0.02)
+        t = t0 - 10.0  # room for 20 batches of 0.25 s before the recording
+
+        def node_logged_a_drop():
+            with lock:
+                return any("is NaN" in l.msg for l in got["rosout"] if l.name == "rioc")
+
+        # The node's best-effort reader may match our writer a little after rclpy sees the
+        # subscription (slow on a loaded machine): repeat the bad batch until the node has
+        # reported a drop on rosout (at most ~10 s).
+        for _attempt in range(20):
+            for _ in range(5):
+                pub_rel.publish(joint_state(t, names, q0)); t += 0.01
+                pub_rel.publish(joint_state(t, names, [math.nan, q0[1]])); t += 0.01
+                pub_rel.publish(joint_state(t, names, [q0[0]])); t += 0.01
+                pub_rel.publish(joint_state(t, ["hip", "knee"], q0)); t += 0.01
+                pub_rel.publish(joint_state(t - 0.5, names, q0)); t += 0.01
+                time.sleep(0.02)
+            if wait_for(node_logged_a_drop, 0.5):
+                break
         burst = [joint_state(t + k * 1e-4, names, q0) for k in range(1000)]
         for m in burst:
             pub_rel.publish(m)

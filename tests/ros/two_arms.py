@@ -13,6 +13,7 @@ on the shared /diagnostics. Prints one line per check; exits 1 if any failed.
 """
 
 import argparse
+import copy
 import signal
 import subprocess
 import sys
@@ -56,6 +57,31 @@ def wait_for(pred, timeout, step=0.05):
             return True
         time.sleep(step)
     return pred()
+
+
+def accepted(got, lock, arm):
+    """Messages the node of `arm` has accepted, from its latest diagnostics (0 before any)."""
+    with lock:
+        diags = [d for d in got["diag"] if d.status and d.status[0].name == f"/{arm}/rioc: identification"]
+    if not diags:
+        return 0
+    values = {kv.key: kv.value for kv in diags[-1].status[0].values}
+    return int(values.get("messages_accepted", "0"))
+
+
+def warm_up(pub, first, is_ready, timeout=5.0):
+    """Publishes the recording's first (rest) sample, stamped 5 s before it and later, until
+    the node has accepted one: its best-effort reader may match our writer after rclpy sees
+    the subscription (slow on a loaded machine). Stamps stay >= 1 s before the recording."""
+    stamp = first.header.stamp.sec + first.header.stamp.nanosec * 1e-9 - 5.0
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and not is_ready():
+        msg = copy.deepcopy(first)
+        msg.header.stamp = Time(sec=int(stamp), nanosec=int((stamp % 1.0) * 1e9))
+        pub.publish(msg)
+        stamp += 0.01
+        time.sleep(0.02)
+    return is_ready()
 
 
 def stream(pub, recording, rate):
@@ -125,7 +151,10 @@ def main():
         for arm in ARMS:
             check(f"/{arm}/rioc subscribes to /{arm}/joint_states",
                   wait_for(lambda: pubs[arm].get_subscription_count() > 0, 30))
-        time.sleep(0.5)
+        for arm in ARMS:
+            check(f"/{arm}/rioc accepts joint states before the recording",
+                  warm_up(pubs[arm], recordings[arm][0][1],
+                          lambda arm=arm: accepted(got, lock, arm) > 0))
         threads = [threading.Thread(target=stream, args=(pubs[arm], recordings[arm], a.rate))
                    for arm in ARMS]
         for t in threads:

@@ -107,55 +107,13 @@ pub fn f_survival(f: f64, d1: f64, d2: f64) -> f64 {
     beta_regularized(0.5 * d2, 0.5 * d1, d2 / (d2 + d1 * f))
 }
 
-/// `P(chi^2_k > x)`, the limit `d2 -> infinity` of `P(F_{k, d2} > x / k)`, by the series
-/// of the regularised lower incomplete gamma function (continued fraction in the tail).
-pub fn chi2_survival(x: f64, k: f64) -> f64 {
-    if x.is_nan() || k <= 0.0 {
+/// `P(chi^2_k > x)`, the limit `d2 -> infinity` of `P(F_{k, d2} > x / k)` (one chi-square
+/// implementation in the crate: [`crate::ioc::chi_square`]).
+pub fn chi2_survival(x: f64, k: usize) -> f64 {
+    if x.is_nan() || k == 0 {
         return f64::NAN;
     }
-    if x <= 0.0 {
-        return 1.0;
-    }
-    let (a, x) = (0.5 * k, 0.5 * x);
-    let ln_front = a * x.ln() - x - ln_gamma(a);
-    if x < a + 1.0 {
-        let (mut sum, mut term, mut ap) = (1.0 / a, 1.0 / a, a);
-        for _ in 0..10_000 {
-            ap += 1.0;
-            term *= x / ap;
-            sum += term;
-            if term.abs() < sum.abs() * 1e-16 {
-                break;
-            }
-        }
-        1.0 - sum * ln_front.exp()
-    } else {
-        // Lentz for the upper incomplete gamma.
-        let tiny = 1e-300;
-        let mut b = x + 1.0 - a;
-        let mut c = 1.0 / tiny;
-        let mut d = 1.0 / b;
-        let mut h = d;
-        for i in 1..10_000 {
-            let an = -(i as f64) * (i as f64 - a);
-            b += 2.0;
-            d = an * d + b;
-            if d.abs() < tiny {
-                d = tiny;
-            }
-            c = b + an / c;
-            if c.abs() < tiny {
-                c = tiny;
-            }
-            d = 1.0 / d;
-            let del = d * c;
-            h *= del;
-            if (del - 1.0).abs() < 1e-16 {
-                break;
-            }
-        }
-        ln_front.exp() * h
-    }
+    1.0 - crate::ioc::chi_square::cdf(x, k)
 }
 
 #[cfg(test)]
@@ -180,11 +138,11 @@ mod tests {
         // chi^2_6: P(X > x) = e^{-x/2} (1 + x/2 + x^2/8); 12.5916 is its 95 % quantile.
         for &x in &[0.5f64, 5.0, 12.591_587_243_743_977, 40.0] {
             let exact = (-x / 2.0f64).exp() * (1.0 + x / 2.0 + x * x / 8.0);
-            assert!((chi2_survival(x, 6.0) - exact).abs() < 1e-13, "{x}");
+            assert!((chi2_survival(x, 6) - exact).abs() < 1e-13, "{x}");
         }
-        assert!((chi2_survival(12.591_587_243_743_977, 6.0) - 0.05).abs() < 1e-12);
+        assert!((chi2_survival(12.591_587_243_743_977, 6) - 0.05).abs() < 1e-12);
         // F(6, d2) tends to chi^2_6 / 6.
-        assert!((f_survival(2.0, 6.0, 1e7) - chi2_survival(12.0, 6.0)).abs() < 1e-5);
+        assert!((f_survival(2.0, 6.0, 1e7) - chi2_survival(12.0, 6)).abs() < 1e-5);
         // Symmetry: P(F_{a,b} > f) = 1 - P(F_{b,a} > 1/f).
         let (p, q) = (f_survival(1.7, 6.0, 94.0), f_survival(1.0 / 1.7, 94.0, 6.0));
         assert!((p + q - 1.0).abs() < 1e-13);
