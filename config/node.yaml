@@ -49,6 +49,7 @@ rioc:
       window: 10                  # most movements in one pooled fit (the latest consistent ones)
       policy: restart             # an inconsistent movement: restart (new estimate, estimate_id + 1) | exclude
       significance: 0.01          # level of the consistency F test (p below it: inconsistent)
+      min_reference: 4            # no consistency test before the estimate holds this many movements (or a full window)
       first_segment_id: 0         # segment id of the first movement after start (updates in id order from it)
       # state_file: subject.json  # optional: the estimate is saved here after each update and loaded at start
       # noise_std_deg: 0.3        # optional: joint noise [deg] flooring the covariance; unset = the rests' spread
