@@ -188,7 +188,7 @@ fn describe(r: &SegmentResult) -> String {
     }
 }
 
-/// `std_srvs/srv/Trigger` request (an empty IDL struct gets this placeholder member).
+/// `std_srvs/srv/Trigger` request (rosidl gives an empty IDL struct one dummy `uint8` member).
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct TriggerRequest {
     pub structure_needs_at_least_one_member: u8,
