@@ -22,10 +22,15 @@ fn min_jerk(x: f64) -> f64 {
 
 /// Sum of squared residuals of `d ~ c + a s((t - t0) / T)` (least squares in `c`, `a`).
 fn sse_at(t: &[f64], d: &[f64], t0: f64, duration: f64) -> f64 {
+    sse_of_shape(t, d, |ti| min_jerk((ti - t0) / duration))
+}
+
+/// Sum of squared residuals of the least-squares fit `d ~ c + a u(t)` for a shape `u`.
+fn sse_of_shape(t: &[f64], d: &[f64], u: impl Fn(f64) -> f64) -> f64 {
     let n = t.len() as f64;
     let (mut su, mut suu, mut sd, mut sud, mut sdd) = (0.0, 0.0, 0.0, 0.0, 0.0);
     for (&ti, &di) in t.iter().zip(d) {
-        let u = min_jerk((ti - t0) / duration);
+        let u = u(ti);
         su += u;
         suu += u * u;
         sd += di;
@@ -114,23 +119,7 @@ const EARLY: f64 = 0.2;
 /// Sum of squared residuals of `d ~ c + a (t - t0)_+^p` (least squares in `c`, `a`).
 fn sse_power(t: &[f64], d: &[f64], t0: f64, p: f64) -> f64 {
     let scale = (t[t.len() - 1] - t0).abs().max(1e-9);
-    let n = t.len() as f64;
-    let (mut su, mut suu, mut sd, mut sud, mut sdd) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for (&ti, &di) in t.iter().zip(d) {
-        let u = ((ti - t0) / scale).max(0.0).powf(p);
-        su += u;
-        suu += u * u;
-        sd += di;
-        sud += u * di;
-        sdd += di * di;
-    }
-    let det = n * suu - su * su;
-    if det <= 1e-12 * n * n {
-        return f64::INFINITY;
-    }
-    let a = (n * sud - su * sd) / det;
-    let c = (sd - a * su) / n;
-    (sdd - c * sd - a * sud).max(0.0)
+    sse_of_shape(t, d, |ti| ((ti - t0) / scale).max(0.0).powf(p))
 }
 
 /// Index of the sample nearest to time `x` in increasing `t`.
