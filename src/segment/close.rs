@@ -1,9 +1,10 @@
 //! Closing a movement: refined boundaries, the checks in order, and the emitted segment.
 
-use super::boundary::{fit_departure, last_at_rest, nearest, speed_offset, speed_onset};
 use super::movement::{RestPosture, Segment, REST_BEFORE_TAIL_S};
+use super::refine::mean;
 use super::segmenter::{Phase, Segmenter};
-use super::verdict::{pointing_test, posture_test, PointingCheck, PointingTolerance, Verdict};
+use super::speed::line_fit;
+use super::verdict::{pointing_test, posture_test, PointingCheck, Verdict};
 
 /// A movement in progress.
 #[derive(Debug, Clone, Copy)]
@@ -31,195 +32,62 @@ pub(super) struct Previous {
     pub at_bar: bool,
     /// Whether its rest before was on the bar (it left the bar: a return).
     pub from_bar: bool,
+    /// How long it was seen still before it closed (s): rest the next movement has
+    /// before it, however early that one's refined onset lands.
+    pub settled: f64,
+    /// Direction it arrived in at its final rest, in noise units (final rest minus the
+    /// last posture clearly away from it).
+    pub arrival: [f64; 2],
 }
 
-/// Progress of the postures `q` (up to the farthest one, last) away from `from`: the
-/// projection on the direction to the first posture at least half as far (noise-weighted)
-/// as the last, scaled to be 0 at `from` and 1/2 at that posture. The direction of the
-/// departure, not of the whole movement: joint paths curve (an elbow may first move away
-/// from its final angle), and a projection on the overall direction can sink at the start.
-fn progress(q: &[[f64; 2]], from: [f64; 2], sigma: [f64; 2]) -> Vec<f64> {
-    let last = q.last().map_or(0.0, |p| dist2(*p, from, sigma));
-    let half = q
-        .iter()
-        .position(|p| dist2(*p, from, sigma) >= 0.25 * last)
-        .unwrap_or(q.len().saturating_sub(1));
-    let toward = q[half];
-    let u = [
-        (toward[0] - from[0]) / (sigma[0] * sigma[0]),
-        (toward[1] - from[1]) / (sigma[1] * sigma[1]),
-    ];
-    let norm = 2.0 * ((toward[0] - from[0]) * u[0] + (toward[1] - from[1]) * u[1]);
-    q.iter()
-        .map(|p| ((p[0] - from[0]) * u[0] + (p[1] - from[1]) * u[1]) / norm)
-        .collect()
-}
+/// A movement starting less than this after the previous one's offset (s), in the
+/// direction that one arrived in, continues it when that one never settled (see
+/// [`Segmenter::conclude`]).
+const CONTINUATION_GAP: f64 = 0.4;
 
-/// Squared distance of the postures `p` and `from` in noise units.
-fn dist2(p: [f64; 2], from: [f64; 2], sigma: [f64; 2]) -> f64 {
-    ((p[0] - from[0]) / sigma[0]).powi(2) + ((p[1] - from[1]) / sigma[1]).powi(2)
-}
+/// Cosine between the previous arrival and the new departure for a continuation.
+const CONTINUATION_COS: f64 = 0.8;
 
-/// Index of the posture farthest from `from` in noise units.
-fn farthest(q: &[[f64; 2]], from: [f64; 2], sigma: [f64; 2]) -> usize {
-    let dist = |i: usize| dist2(q[i], from, sigma);
-    (0..q.len())
-        .max_by(|&a, &b| dist(a).total_cmp(&dist(b)))
-        .unwrap_or(0)
-}
-
-fn mean(q: &[[f64; 2]]) -> [f64; 2] {
-    let n = q.len().max(1) as f64;
-    [
-        q.iter().map(|p| p[0]).sum::<f64>() / n,
-        q.iter().map(|p| p[1]).sum::<f64>() / n,
-    ]
+/// Cosine of the angle between two vectors (0 when one is zero).
+fn cosine(a: [f64; 2], b: [f64; 2]) -> f64 {
+    let n = (a[0] * a[0] + a[1] * a[1]).sqrt() * (b[0] * b[0] + b[1] * b[1]).sqrt();
+    if n > 0.0 {
+        (a[0] * b[0] + a[1] * b[1]) / n
+    } else {
+        0.0
+    }
 }
 
 impl Segmenter {
-    /// Half-width in samples of the smoothing used to locate the rise.
-    fn smooth_samples(&self) -> usize {
-        let dt = self
-            .buf
-            .iter()
-            .rev()
-            .take(2)
-            .map(|s| s.t)
-            .fold(f64::NAN, |a, b| a - b);
-        let dt = if dt.is_finite() && dt > 0.0 { dt } else { 0.01 };
-        ((self.half() / dt).round() as usize).max(1)
-    }
-
-    /// Refined onset (global index) of a movement whose samples run to `until`; `end_rest`
-    /// is the final rest's mean posture when it came to rest.
-    fn onset(&self, m: &Motion, until: usize, end_rest: Option<[f64; 2]>) -> usize {
-        let lo = self.rest_start(m);
-        let (t, q): (Vec<f64>, Vec<[f64; 2]>) = self
-            .buf
-            .range(lo - self.base..=until - self.base)
-            .map(|s| (s.t, s.q))
-            .unzip();
-        let raw = self.noise.sigma().unwrap_or([0.0; 2]);
+    /// Direction (noise units) a movement `on..=off` arrived in at its final rest `rest`:
+    /// the rest's mean minus the last posture more than `onset_sigmas` from it.
+    fn arrival(&self, on: usize, off: usize, rest: &[[f64; 2]]) -> [f64; 2] {
         let sigma = self.sigma().unwrap_or([1e-3; 2]);
-        if 3.0 * raw[0].max(raw[1]) < self.settings.precise_rest_noise {
-            let eps = 3.0 * raw[0].max(raw[1]) + 1e-9;
-            let dev: Vec<f64> = q
-                .iter()
-                .map(|p| {
-                    (p[0] - m.rest_mean[0])
-                        .abs()
-                        .max((p[1] - m.rest_mean[1]).abs())
-                })
-                .collect();
-            if let Some(k) = last_at_rest(&dev, eps) {
-                return lo + k;
-            }
-        }
-        let far = end_rest.map_or_else(
-            || farthest(&q, m.rest_mean, sigma),
-            |e| {
-                // Up to the first sample closest to the end posture.
-                farthest(&q, m.rest_mean, sigma).min(nearest_posture(&q, e, sigma))
-            },
-        );
-        if far > 0 {
-            let d = progress(&q[..=far], m.rest_mean, sigma);
-            if let Some(t0) = fit_departure(&t[..=far], &d, self.smooth_samples()) {
-                return lo + nearest(&t, t0);
-            }
-        }
-        let speed: Vec<f64> = self
-            .buf
-            .range(lo - self.base..=m.detect - self.base)
-            .map(|s| s.speed)
-            .collect();
-        let near = self
-            .settings
-            .rest_speed
-            .max(self.settings.rest_fraction * m.peak);
-        lo + speed_onset(&speed, speed.len() - 1, near)
+        let end = mean(rest);
+        let k = self.last_away(on, off, end, rest.len());
+        let from = self.buf[k - self.base].fit.level;
+        [(end[0] - from[0]) / sigma[0], (end[1] - from[1]) / sigma[1]]
     }
 
-    /// First sample (global index) of the rest before the movement `m`: from the floor (the
-    /// previous movement's offset) or the rest reference on, after the last sample before
-    /// the detection whose smoothed posture is more than `still_sigmas` from the rest
-    /// posture, so that the tail of a previous movement (an offset placed early, a short
-    /// pause) is not taken for the start of this one.
-    fn rest_start(&self, m: &Motion) -> usize {
-        let lo = m.rest_first.max(self.floor).max(self.base);
+    /// Whether the posture moved between the samples `from` and `to` (global indices):
+    /// the slope of a line through them is beyond `still_sigmas` of the noise on some
+    /// joint, so the stretch was no rest (false with fewer than 4 samples).
+    fn drifts(&self, from: usize, to: usize) -> bool {
         let Some(sigma) = self.sigma() else {
-            return lo;
+            return false;
         };
-        let z = |g: usize| {
-            self.buf[g - self.base]
-                .fit
-                .level_sigmas(m.rest_mean, m.rest_samples, sigma)
-        };
-        let limit = self.settings.still_sigmas;
-        // Back from the detection into the rest, then on to the previous tail, if any.
-        let mut g = m.detect;
-        while g > lo && z(g) > limit {
-            g -= 1;
+        if to < from + 3 {
+            return false;
         }
-        while g > lo && z(g) <= limit {
-            g -= 1;
-        }
-        if g > lo {
-            g + 1
-        } else {
-            lo
-        }
-    }
-
-    /// Refined offset (global index) between the onset `on` and the end of rest `until`,
-    /// with the final rest's mean posture `end_rest`.
-    fn offset(&self, m: &Motion, on: usize, until: usize, end_rest: [f64; 2]) -> usize {
-        let (t, q): (Vec<f64>, Vec<[f64; 2]>) = self
-            .buf
-            .range(on - self.base..=until - self.base)
-            .map(|s| (s.t, s.q))
-            .unzip();
-        let raw = self.noise.sigma().unwrap_or([0.0; 2]);
-        let sigma = self.sigma().unwrap_or([1e-3; 2]);
-        let rt: Vec<f64> = t.iter().rev().map(|x| -x).collect();
-        let rq: Vec<[f64; 2]> = q.iter().rev().copied().collect();
-        if 3.0 * raw[0].max(raw[1]) < self.settings.precise_rest_noise {
-            let eps = 3.0 * raw[0].max(raw[1]) + 1e-9;
-            let dev: Vec<f64> = rq
-                .iter()
-                .map(|p| (p[0] - end_rest[0]).abs().max((p[1] - end_rest[1]).abs()))
-                .collect();
-            if let Some(k) = last_at_rest(&dev, eps) {
-                return until - k;
-            }
-        }
-        let far = farthest(&rq, end_rest, sigma);
-        if far > 0 {
-            let d = progress(&rq[..=far], end_rest, sigma);
-            if let Some(t0) = fit_departure(&rt[..=far], &d, self.smooth_samples()) {
-                return until - nearest(&rt, t0);
-            }
-        }
-        let from = m
-            .still_since
-            .unwrap_or(until)
-            .saturating_sub(on)
-            .min(t.len() - 1);
-        let speed: Vec<f64> = self
-            .buf
-            .range(on - self.base..=until - self.base)
-            .map(|s| s.speed)
-            .collect();
-        let near = self
-            .settings
-            .rest_speed
-            .max(self.settings.rest_fraction * m.peak);
-        let back = speed_offset(&speed, from.saturating_sub(self.smooth_samples()), near);
-        on + back
+        let (lo, hi) = (from - self.base, to - self.base);
+        let mid = 0.5 * (self.buf[lo].t + self.buf[hi].t);
+        line_fit(&self.buf, lo, hi, mid).slope_sigmas(sigma) > self.settings.still_sigmas
     }
 
     pub(super) fn close(&mut self, m: Motion, until: usize, out: &mut Vec<Segment>) {
         let still = m.still_since.unwrap_or(until);
+        let settled = self.buf[until - self.base].t - self.buf[still - self.base].t;
+        let until = self.settled_end(still, until);
         let tail: Vec<[f64; 2]> = self
             .buf
             .range(still - self.base..=until - self.base)
@@ -227,20 +95,56 @@ impl Segmenter {
             .collect();
         let end_rest = mean(&tail);
         let on = self.onset(&m, until, Some(end_rest));
-        let mut off = self.offset(&m, on, until, end_rest);
+        let mut off = self.offset(&m, on, until, end_rest).max(self.last_away(
+            on,
+            still.max(on),
+            end_rest,
+            tail.len(),
+        ));
         if off <= on {
             off = still.max(on + 1).min(until);
         }
+        match self.bar_pause(&m, on, off, until, end_rest) {
+            Some(p) => {
+                self.conclude(m, on, p.off, p.last, p.settled, out);
+                self.conclude(p.next, p.on, off, until, settled, out);
+            }
+            None => self.conclude(m, on, off, until, settled, out),
+        }
+    }
+
+    /// The checks of a movement `m` refined to `on..=off` whose final rest runs to `until`
+    /// (seen still for `settled` s before it closed), and its segment.
+    pub(super) fn conclude(
+        &mut self,
+        m: Motion,
+        on: usize,
+        off: usize,
+        until: usize,
+        settled: f64,
+        out: &mut Vec<Segment>,
+    ) {
         // A movement whose refined onset is the previous one's offset (or the sample after),
         // or less than `min_rest` after it (no rest between them), when that one neither
         // ended nor started on the bar, continues it (the previous one nearly stopped on its
         // way): the two are one movement, emitted again from the previous onset. A return
         // (from the bar) is never continued: the next movement is a new one.
         let gap = self.buf[on - self.base].t - self.floor_t;
+        let sigma = self.sigma().unwrap_or([1e-3; 2]);
+        let unit = |a: [f64; 2], b: [f64; 2]| [(a[0] - b[0]) / sigma[0], (a[1] - b[1]) / sigma[1]];
+        let departure = unit(self.buf[m.detect - self.base].fit.level, m.rest_mean);
+        let st = &self.settings;
         let continued = self
             .previous
             .filter(|p| p.off == self.floor && p.on >= self.base && !p.at_bar && !p.from_bar)
-            .filter(|_| on <= self.floor + 1 || gap < self.settings.min_rest);
+            .filter(|p| {
+                on <= self.floor + 1
+                    || gap < st.min_rest
+                    || (gap < CONTINUATION_GAP
+                        && p.settled < st.offset_hold + st.rest_window
+                        && cosine(p.arrival, departure) > CONTINUATION_COS
+                        && self.drifts(self.floor, on))
+            });
         let (on, m) = match continued {
             Some(p) => (
                 p.on,
@@ -253,22 +157,20 @@ impl Segmenter {
             ),
             None => (on, m),
         };
-        let st = &self.settings;
         let (t_on, t_off) = (self.buf[on - self.base].t, self.buf[off - self.base].t);
         let duration = t_off - t_on;
-        let rest_before = continued.map_or(t_on - self.floor_t, |p| p.rest.duration);
+        let rest_before = match (continued, self.previous) {
+            (Some(p), _) => p.rest.duration,
+            (None, Some(p)) if p.off == self.floor => (t_on - self.floor_t).max(p.settled),
+            (None, _) => t_on - self.floor_t,
+        };
         let rest: Vec<(f64, [f64; 2])> = self
             .buf
             .range(off - self.base..=until - self.base)
             .map(|s| (s.t, s.q))
             .collect();
         let rest_q: Vec<[f64; 2]> = rest.iter().map(|r| r.1).collect();
-        let tol = PointingTolerance {
-            factor: st.pointing_factor,
-            floor: st.pointing_floor,
-            cap: st.bar_tolerance,
-        };
-        let sigma = self.sigma().unwrap_or([0.0; 2]);
+        let tol = self.tolerance();
         let check = pointing_test(&self.target, &rest_q, sigma, &tol);
         let from_bar =
             posture_test(&self.target, m.rest_mean, m.rest_samples, sigma, &tol).passed();
@@ -305,6 +207,8 @@ impl Segmenter {
             rest: rest_before,
             at_bar: check.is_some() && failure.is_none(),
             from_bar,
+            settled,
+            arrival: self.arrival(on, off, &rest_q),
         });
         self.emit(on, off, &m, verdict, Some(rest_before), rest, check, out);
         self.floor = off;
@@ -396,12 +300,4 @@ impl Segmenter {
         });
         self.next_id += 1;
     }
-}
-
-/// Index of the posture nearest to `p` in noise units.
-fn nearest_posture(q: &[[f64; 2]], p: [f64; 2], sigma: [f64; 2]) -> usize {
-    let dist = |i: usize| dist2(q[i], p, sigma);
-    (0..q.len())
-        .min_by(|&a, &b| dist(a).total_cmp(&dist(b)))
-        .unwrap_or(0)
 }

@@ -28,6 +28,8 @@ mod close;
 mod input;
 mod movement;
 pub mod noise;
+mod pause;
+mod refine;
 mod segmenter;
 mod settings;
 mod speed;

@@ -1,0 +1,262 @@
+//! Refining a movement's boundaries once it has closed: where exactly it left its first
+//! rest and reached its last one ([`super::boundary`] fits the departure), and where its
+//! final rest ends when the next movement began early.
+
+use super::boundary::{fit_departure, last_at_rest, nearest, speed_offset, speed_onset};
+use super::close::Motion;
+use super::segmenter::Segmenter;
+
+/// Progress of the postures `q` (up to the farthest one, last) away from `from`: the
+/// projection on the direction to the first posture at least half as far (noise-weighted)
+/// as the last, scaled to be 0 at `from` and 1/2 at that posture. The direction of the
+/// departure, not of the whole movement: joint paths curve (an elbow may first move away
+/// from its final angle), and a projection on the overall direction can sink at the start.
+fn progress(q: &[[f64; 2]], from: [f64; 2], sigma: [f64; 2]) -> Vec<f64> {
+    let last = q.last().map_or(0.0, |p| dist2(*p, from, sigma));
+    let half = q
+        .iter()
+        .position(|p| dist2(*p, from, sigma) >= 0.25 * last)
+        .unwrap_or(q.len().saturating_sub(1));
+    let toward = q[half];
+    let u = [
+        (toward[0] - from[0]) / (sigma[0] * sigma[0]),
+        (toward[1] - from[1]) / (sigma[1] * sigma[1]),
+    ];
+    let norm = 2.0 * ((toward[0] - from[0]) * u[0] + (toward[1] - from[1]) * u[1]);
+    q.iter()
+        .map(|p| ((p[0] - from[0]) * u[0] + (p[1] - from[1]) * u[1]) / norm)
+        .collect()
+}
+
+/// Squared distance of the postures `p` and `from` in noise units.
+fn dist2(p: [f64; 2], from: [f64; 2], sigma: [f64; 2]) -> f64 {
+    ((p[0] - from[0]) / sigma[0]).powi(2) + ((p[1] - from[1]) / sigma[1]).powi(2)
+}
+
+/// Index of the posture farthest from `from` in noise units.
+fn farthest(q: &[[f64; 2]], from: [f64; 2], sigma: [f64; 2]) -> usize {
+    let dist = |i: usize| dist2(q[i], from, sigma);
+    (0..q.len())
+        .max_by(|&a, &b| dist(a).total_cmp(&dist(b)))
+        .unwrap_or(0)
+}
+
+pub(super) fn mean(q: &[[f64; 2]]) -> [f64; 2] {
+    let n = q.len().max(1) as f64;
+    [
+        q.iter().map(|p| p[0]).sum::<f64>() / n,
+        q.iter().map(|p| p[1]).sum::<f64>() / n,
+    ]
+}
+
+impl Segmenter {
+    /// Half-width in samples of the smoothing used to locate the rise.
+    fn smooth_samples(&self) -> usize {
+        let dt = self
+            .buf
+            .iter()
+            .rev()
+            .take(2)
+            .map(|s| s.t)
+            .fold(f64::NAN, |a, b| a - b);
+        let dt = if dt.is_finite() && dt > 0.0 { dt } else { 0.01 };
+        ((self.half() / dt).round() as usize).max(1)
+    }
+
+    /// Refined onset (global index) of a movement whose samples run to `until`; `end_rest`
+    /// is the final rest's mean posture when it came to rest.
+    pub(super) fn onset(&self, m: &Motion, until: usize, end_rest: Option<[f64; 2]>) -> usize {
+        let lo = self.rest_start(m);
+        let (t, q): (Vec<f64>, Vec<[f64; 2]>) = self
+            .buf
+            .range(lo - self.base..=until - self.base)
+            .map(|s| (s.t, s.q))
+            .unzip();
+        let raw = self.noise.sigma().unwrap_or([0.0; 2]);
+        let sigma = self.sigma().unwrap_or([1e-3; 2]);
+        if 3.0 * raw[0].max(raw[1]) < self.settings.precise_rest_noise {
+            let eps = 3.0 * raw[0].max(raw[1]) + 1e-9;
+            let dev: Vec<f64> = q
+                .iter()
+                .map(|p| {
+                    (p[0] - m.rest_mean[0])
+                        .abs()
+                        .max((p[1] - m.rest_mean[1]).abs())
+                })
+                .collect();
+            if let Some(k) = last_at_rest(&dev, eps) {
+                return lo + k;
+            }
+        }
+        let far = end_rest.map_or_else(
+            || farthest(&q, m.rest_mean, sigma),
+            |e| {
+                // Up to the first sample closest to the end posture.
+                farthest(&q, m.rest_mean, sigma).min(nearest_posture(&q, e, sigma))
+            },
+        );
+        if far > 0 {
+            let d = progress(&q[..=far], m.rest_mean, sigma);
+            if let Some(t0) = fit_departure(&t[..=far], &d, self.smooth_samples()) {
+                return lo + nearest(&t, t0);
+            }
+        }
+        let speed: Vec<f64> = self
+            .buf
+            .range(lo - self.base..=m.detect - self.base)
+            .map(|s| s.speed)
+            .collect();
+        let near = self
+            .settings
+            .rest_speed
+            .max(self.settings.rest_fraction * m.peak);
+        lo + speed_onset(&speed, speed.len() - 1, near)
+    }
+
+    /// First sample (global index) of the rest before the movement `m`: from the floor (the
+    /// previous movement's offset) or the rest reference on, after the last sample before
+    /// the detection whose smoothed posture is more than `still_sigmas` from the rest
+    /// posture, so that the tail of a previous movement (an offset placed early, a short
+    /// pause) is not taken for the start of this one.
+    fn rest_start(&self, m: &Motion) -> usize {
+        let lo = m.rest_first.max(self.floor).max(self.base);
+        let Some(sigma) = self.sigma() else {
+            return lo;
+        };
+        let z = |g: usize| {
+            self.buf[g - self.base]
+                .fit
+                .level_sigmas(m.rest_mean, m.rest_samples, sigma)
+        };
+        let limit = self.settings.still_sigmas;
+        // Back from the detection into the rest, then on to the previous tail, if any.
+        let mut g = m.detect;
+        while g > lo && z(g) > limit {
+            g -= 1;
+        }
+        while g > lo && z(g) <= limit {
+            g -= 1;
+        }
+        if g > lo {
+            g + 1
+        } else {
+            lo
+        }
+    }
+
+    /// Refined offset (global index) between the onset `on` and the end of rest `until`,
+    /// with the final rest's mean posture `end_rest`.
+    pub(super) fn offset(&self, m: &Motion, on: usize, until: usize, end_rest: [f64; 2]) -> usize {
+        let (t, q): (Vec<f64>, Vec<[f64; 2]>) = self
+            .buf
+            .range(on - self.base..=until - self.base)
+            .map(|s| (s.t, s.q))
+            .unzip();
+        let raw = self.noise.sigma().unwrap_or([0.0; 2]);
+        let sigma = self.sigma().unwrap_or([1e-3; 2]);
+        let rt: Vec<f64> = t.iter().rev().map(|x| -x).collect();
+        let rq: Vec<[f64; 2]> = q.iter().rev().copied().collect();
+        if 3.0 * raw[0].max(raw[1]) < self.settings.precise_rest_noise {
+            let eps = 3.0 * raw[0].max(raw[1]) + 1e-9;
+            let dev: Vec<f64> = rq
+                .iter()
+                .map(|p| (p[0] - end_rest[0]).abs().max((p[1] - end_rest[1]).abs()))
+                .collect();
+            if let Some(k) = last_at_rest(&dev, eps) {
+                return until - k;
+            }
+        }
+        let far = farthest(&rq, end_rest, sigma);
+        if far > 0 {
+            let d = progress(&rq[..=far], end_rest, sigma);
+            if let Some(t0) = fit_departure(&rt[..=far], &d, self.smooth_samples()) {
+                return until - nearest(&rt, t0);
+            }
+        }
+        let from = m
+            .still_since
+            .unwrap_or(until)
+            .saturating_sub(on)
+            .min(t.len() - 1);
+        let speed: Vec<f64> = self
+            .buf
+            .range(on - self.base..=until - self.base)
+            .map(|s| s.speed)
+            .collect();
+        let near = self
+            .settings
+            .rest_speed
+            .max(self.settings.rest_fraction * m.peak);
+        let back = speed_offset(&speed, from.saturating_sub(self.smooth_samples()), near);
+        on + back
+    }
+
+    /// The last sample (global index) in `on..=until` (up to the start of the still run
+    /// that closed the movement: later samples may belong to the next one) whose smoothed
+    /// posture is more than `onset_sigmas` from the final rest's mean `end_rest` (over
+    /// `rest_samples` samples): the movement cannot have ended before it (`on` when there
+    /// is none, or for clean data, whose boundaries are exact).
+    pub(super) fn last_away(
+        &self,
+        on: usize,
+        until: usize,
+        end_rest: [f64; 2],
+        rest_samples: usize,
+    ) -> usize {
+        let raw = self.noise.sigma().unwrap_or([0.0; 2]);
+        let Some(sigma) = self.sigma() else {
+            return on;
+        };
+        if 3.0 * raw[0].max(raw[1]) < self.settings.precise_rest_noise {
+            return on;
+        }
+        (on..=until)
+            .rev()
+            .find(|&g| {
+                self.buf[g - self.base]
+                    .fit
+                    .level_sigmas(end_rest, rest_samples, sigma)
+                    > self.settings.onset_sigmas
+            })
+            .unwrap_or(on)
+    }
+
+    /// End (global index) of the final rest `still..=until`: when the movement closed
+    /// because the next one began, the still run's last samples may already belong to
+    /// that one (its slow start reads as still): the rest ends at the last sample whose
+    /// smoothed posture is within `still_sigmas` of the mean of the run's first half.
+    pub(super) fn settled_end(&self, still: usize, until: usize) -> usize {
+        let n = until + 1 - still;
+        let raw = self.noise.sigma().unwrap_or([0.0; 2]);
+        let Some(sigma) = self.sigma() else {
+            return until;
+        };
+        if n < 6 || 3.0 * raw[0].max(raw[1]) < self.settings.precise_rest_noise {
+            return until;
+        }
+        let half = n / 2;
+        let first = mean(
+            &self
+                .buf
+                .range(still - self.base..still + half - self.base)
+                .map(|s| s.q)
+                .collect::<Vec<_>>(),
+        );
+        let mut g = until;
+        while g > still + half
+            && self.buf[g - self.base].fit.level_sigmas(first, half, sigma)
+                > self.settings.still_sigmas
+        {
+            g -= 1;
+        }
+        g
+    }
+}
+
+/// Index of the posture nearest to `p` in noise units.
+fn nearest_posture(q: &[[f64; 2]], p: [f64; 2], sigma: [f64; 2]) -> usize {
+    let dist = |i: usize| dist2(q[i], p, sigma);
+    (0..q.len())
+        .min_by(|&a, &b| dist(a).total_cmp(&dist(b)))
+        .unwrap_or(0)
+}
