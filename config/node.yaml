@@ -19,7 +19,7 @@ rioc:
       min_window_samples: 5       # ... widened to hold this many samples at low rates
       onset_sigmas: 6.0           # onset: smoothed posture this many noise std away from the rest posture
       still_sigmas: 3.0           # at rest: every joint's slope within this many noise std
-      settle_window: 0.25         # cap of the trailing window of the stillness test (slow movements) [s]
+      settle_window: 0.4          # cap of the trailing window of the stillness test (slow movements) [s]
       rest_window: 0.5            # rest posture: mean over at most this trailing time [s]
       onset_speed: 2.0            # cap: a smoothed speed above this always counts as motion [rad/s]
       offset_speed: 0.45          # cap: not at rest while the smoothed speed is above this [rad/s]

@@ -1,5 +1,6 @@
-//! A pause on the bar inside a detected movement: a pointing movement and the return after
-//! it, detected as one when the arm paused on the bar too briefly for the movement to close.
+//! A pause inside a detected movement: a pointing movement and the return after it (or a
+//! return and the pointing movement after it), detected as one when the arm paused too
+//! briefly for the movement to close.
 
 use super::close::Motion;
 use super::refine::mean;
@@ -10,7 +11,7 @@ use super::verdict::{pointing_test, posture_test, PointingTolerance};
 /// more noise (or a slower movement) the centred window cannot see a pause.
 const PAUSE_RESOLUTION: f64 = 0.2;
 
-/// Where a detected movement splits at a pause on the bar.
+/// Where a detected movement splits at a pause.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct BarPause {
     /// Refined offset of the first movement (global index).
@@ -34,16 +35,18 @@ impl Segmenter {
         }
     }
 
-    /// A movement `m` refined to `on..=off`, whose final rest (`off..=until`, mean
-    /// `end_rest`) is farther from the bar than `bar_tolerance`, that came to a pause on
-    /// the bar on its way: the longest run of samples strictly inside it that are still on
-    /// the centred window (every joint's slope within `still_sigmas`, speed below
-    /// `offset_speed`, and that test resolves [`PAUSE_RESOLUTION`] of the peak speed), whose
-    /// mean posture passes the pointing test and lies more than `onset_sigmas` from both
-    /// the rest before and the final rest. The pause ends a pointing movement and starts
-    /// the next one (a return): `None` when there is no such pause, or when `m` started
-    /// on the bar (a return's slow start reads as a pause on the bar).
-    pub(super) fn bar_pause(
+    /// A movement `m` refined to `on..=off` (final rest `off..=until`, mean `end_rest`)
+    /// that is two movements with a pause between, which came to rest too briefly for the
+    /// movement to close: either it starts off the bar, ends farther from it than
+    /// `bar_tolerance` and paused on the bar on its way (a pointing movement and its
+    /// return), or it starts on the bar, ends on it and paused farther from it than
+    /// `bar_tolerance` (a return and the next pointing movement). The pause is the longest
+    /// run of samples strictly inside the movement that are still on the centred window
+    /// (every joint's slope within `still_sigmas`, speed below `offset_speed`, and that test
+    /// resolves [`PAUSE_RESOLUTION`] of the peak speed), on the bar (or off it), more than
+    /// `onset_sigmas` from both the rest before and the final rest. `None` when there is no
+    /// such pause.
+    pub(super) fn pause_split(
         &self,
         m: &Motion,
         on: usize,
@@ -58,11 +61,23 @@ impl Segmenter {
             .range(off - self.base..=until - self.base)
             .map(|s| s.q)
             .collect();
-        if pointing_test(&self.target, &final_rest, sigma, &tol).is_none_or(|c| c.miss <= tol.cap)
-            || posture_test(&self.target, m.rest_mean, m.rest_samples, sigma, &tol).passed()
-        {
-            return None;
-        }
+        let end = pointing_test(&self.target, &final_rest, sigma, &tol)?;
+        let from_bar =
+            posture_test(&self.target, m.rest_mean, m.rest_samples, sigma, &tol).passed();
+        // Pointing then return: the pause is on the bar; return then pointing: off it.
+        let on_bar = match (from_bar, end.passed()) {
+            (false, false) if end.miss > tol.cap => true,
+            (true, true) => false,
+            _ => return None,
+        };
+        let placed = |level: [f64; 2], n: usize| {
+            let c = posture_test(&self.target, level, n, sigma, &tol);
+            if on_bar {
+                c.passed()
+            } else {
+                c.miss > tol.cap
+            }
+        };
         let st = &self.settings;
         let paused = |g: usize| {
             let s = &self.buf[g - self.base];
@@ -70,7 +85,7 @@ impl Segmenter {
             s.speed < st.offset_speed
                 && resolution < PAUSE_RESOLUTION * m.peak
                 && s.fit.slope_sigmas(sigma) < st.still_sigmas
-                && posture_test(&self.target, s.fit.level, s.fit.n, sigma, &tol).passed()
+                && placed(s.fit.level, s.fit.n)
                 && s.fit.level_sigmas(m.rest_mean, m.rest_samples, sigma) > st.onset_sigmas
                 && s.fit.level_sigmas(end_rest, final_rest.len(), sigma) > st.onset_sigmas
         };
@@ -94,7 +109,7 @@ impl Segmenter {
             .map(|s| s.q)
             .collect();
         let at = mean(&pause);
-        if !posture_test(&self.target, at, pause.len(), sigma, &tol).passed() {
+        if !placed(at, pause.len()) {
             return None;
         }
         let first = self

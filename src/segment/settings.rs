@@ -93,7 +93,7 @@ impl Default for SegmenterSettings {
             min_window_samples: 5,
             onset_sigmas: 6.0,
             still_sigmas: 3.0,
-            settle_window: 0.25,
+            settle_window: 0.4,
             rest_window: 0.5,
             onset_speed: 2.0,
             offset_speed: 0.45,
