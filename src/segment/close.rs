@@ -3,6 +3,7 @@
 use super::movement::{RestPosture, Segment, REST_BEFORE_TAIL_S};
 use super::refine::mean;
 use super::segmenter::{Phase, Segmenter};
+use super::speed::line_fit;
 use super::verdict::{pointing_test, posture_test, PointingCheck, Verdict};
 
 /// A movement in progress.
@@ -34,9 +35,55 @@ pub(super) struct Previous {
     /// How long it was seen still before it closed (s): rest the next movement has
     /// before it, however early that one's refined onset lands.
     pub settled: f64,
+    /// Direction it arrived in at its final rest, in noise units (final rest minus the
+    /// last posture clearly away from it).
+    pub arrival: [f64; 2],
+}
+
+/// A movement starting less than this after the previous one's offset (s), in the
+/// direction that one arrived in, continues it when that one never settled (see
+/// [`Segmenter::conclude`]).
+const CONTINUATION_GAP: f64 = 0.4;
+
+/// Cosine between the previous arrival and the new departure for a continuation.
+const CONTINUATION_COS: f64 = 0.8;
+
+/// Cosine of the angle between two vectors (0 when one is zero).
+fn cosine(a: [f64; 2], b: [f64; 2]) -> f64 {
+    let n = (a[0] * a[0] + a[1] * a[1]).sqrt() * (b[0] * b[0] + b[1] * b[1]).sqrt();
+    if n > 0.0 {
+        (a[0] * b[0] + a[1] * b[1]) / n
+    } else {
+        0.0
+    }
 }
 
 impl Segmenter {
+    /// Direction (noise units) a movement `on..=off` arrived in at its final rest `rest`:
+    /// the rest's mean minus the last posture more than `onset_sigmas` from it.
+    fn arrival(&self, on: usize, off: usize, rest: &[[f64; 2]]) -> [f64; 2] {
+        let sigma = self.sigma().unwrap_or([1e-3; 2]);
+        let end = mean(rest);
+        let k = self.last_away(on, off, end, rest.len());
+        let from = self.buf[k - self.base].fit.level;
+        [(end[0] - from[0]) / sigma[0], (end[1] - from[1]) / sigma[1]]
+    }
+
+    /// Whether the posture moved between the samples `from` and `to` (global indices):
+    /// the slope of a line through them is beyond `still_sigmas` of the noise on some
+    /// joint, so the stretch was no rest (false with fewer than 4 samples).
+    fn drifts(&self, from: usize, to: usize) -> bool {
+        let Some(sigma) = self.sigma() else {
+            return false;
+        };
+        if to < from + 3 {
+            return false;
+        }
+        let (lo, hi) = (from - self.base, to - self.base);
+        let mid = 0.5 * (self.buf[lo].t + self.buf[hi].t);
+        line_fit(&self.buf, lo, hi, mid).slope_sigmas(sigma) > self.settings.still_sigmas
+    }
+
     pub(super) fn close(&mut self, m: Motion, until: usize, out: &mut Vec<Segment>) {
         let still = m.still_since.unwrap_or(until);
         let settled = self.buf[until - self.base].t - self.buf[still - self.base].t;
@@ -83,12 +130,21 @@ impl Segmenter {
         // way): the two are one movement, emitted again from the previous onset. A return
         // (from the bar) is never continued: the next movement is a new one.
         let gap = self.buf[on - self.base].t - self.floor_t;
-        let sigma = self.sigma().unwrap_or([0.0; 2]);
+        let sigma = self.sigma().unwrap_or([1e-3; 2]);
+        let unit = |a: [f64; 2], b: [f64; 2]| [(a[0] - b[0]) / sigma[0], (a[1] - b[1]) / sigma[1]];
+        let departure = unit(self.buf[m.detect - self.base].fit.level, m.rest_mean);
         let st = &self.settings;
         let continued = self
             .previous
             .filter(|p| p.off == self.floor && p.on >= self.base && !p.at_bar && !p.from_bar)
-            .filter(|_| on <= self.floor + 1 || gap < st.min_rest);
+            .filter(|p| {
+                on <= self.floor + 1
+                    || gap < st.min_rest
+                    || (gap < CONTINUATION_GAP
+                        && p.settled < st.offset_hold + st.rest_window
+                        && cosine(p.arrival, departure) > CONTINUATION_COS
+                        && self.drifts(self.floor, on))
+            });
         let (on, m) = match continued {
             Some(p) => (
                 p.on,
@@ -152,6 +208,7 @@ impl Segmenter {
             at_bar: check.is_some() && failure.is_none(),
             from_bar,
             settled,
+            arrival: self.arrival(on, off, &rest_q),
         });
         self.emit(on, off, &m, verdict, Some(rest_before), rest, check, out);
         self.floor = off;
