@@ -35,40 +35,14 @@ pub(super) struct Previous {
     /// How long it was seen still before it closed (s): rest the next movement has
     /// before it, however early that one's refined onset lands.
     pub settled: f64,
-    /// Direction it arrived in at its final rest, in noise units (final rest minus the
-    /// last posture clearly away from it).
-    pub arrival: [f64; 2],
 }
 
-/// A movement starting less than this after the previous one's offset (s), in the
-/// direction that one arrived in, continues it when that one never settled (see
+/// A movement starting less than this after the previous one's offset (s) continues it
+/// when that one never settled and the posture moved in between (see
 /// [`Segmenter::conclude`]).
 const CONTINUATION_GAP: f64 = 0.4;
 
-/// Cosine between the previous arrival and the new departure for a continuation.
-const CONTINUATION_COS: f64 = 0.8;
-
-/// Cosine of the angle between two vectors (0 when one is zero).
-fn cosine(a: [f64; 2], b: [f64; 2]) -> f64 {
-    let n = (a[0] * a[0] + a[1] * a[1]).sqrt() * (b[0] * b[0] + b[1] * b[1]).sqrt();
-    if n > 0.0 {
-        (a[0] * b[0] + a[1] * b[1]) / n
-    } else {
-        0.0
-    }
-}
-
 impl Segmenter {
-    /// Direction (noise units) a movement `on..=off` arrived in at its final rest `rest`:
-    /// the rest's mean minus the last posture more than `onset_sigmas` from it.
-    fn arrival(&self, on: usize, off: usize, rest: &[[f64; 2]]) -> [f64; 2] {
-        let sigma = self.sigma().unwrap_or([1e-3; 2]);
-        let end = mean(rest);
-        let k = self.last_away(on, off, end, rest.len());
-        let from = self.buf[k - self.base].fit.level;
-        [(end[0] - from[0]) / sigma[0], (end[1] - from[1]) / sigma[1]]
-    }
-
     /// Whether the posture moved between the samples `from` and `to` (global indices):
     /// the slope of a line through them is beyond `still_sigmas` of the noise on some
     /// joint, so the stretch was no rest (false with fewer than 4 samples).
@@ -124,15 +98,15 @@ impl Segmenter {
         settled: f64,
         out: &mut Vec<Segment>,
     ) {
-        // A movement whose refined onset is the previous one's offset (or the sample after),
-        // or less than `min_rest` after it (no rest between them), when that one neither
-        // ended nor started on the bar, continues it (the previous one nearly stopped on its
-        // way): the two are one movement, emitted again from the previous onset. A return
-        // (from the bar) is never continued: the next movement is a new one.
+        // A movement continues the previous one (that one nearly stopped on its way: the
+        // two are one movement, emitted again from the previous onset) when that one neither
+        // ended nor started on the bar and there was no rest between them: the refined onset
+        // is the previous offset (or the sample after) or less than `min_rest` after it, or
+        // less than CONTINUATION_GAP after it while the previous one was never seen still
+        // for `offset_hold + rest_window` and the posture moved in the gap (the slow end of
+        // a slow movement reads as still). A return (from the bar) is never continued.
         let gap = self.buf[on - self.base].t - self.floor_t;
-        let sigma = self.sigma().unwrap_or([1e-3; 2]);
-        let unit = |a: [f64; 2], b: [f64; 2]| [(a[0] - b[0]) / sigma[0], (a[1] - b[1]) / sigma[1]];
-        let departure = unit(self.buf[m.detect - self.base].fit.level, m.rest_mean);
+        let sigma = self.sigma().unwrap_or([0.0; 2]);
         let st = &self.settings;
         let continued = self
             .previous
@@ -142,7 +116,6 @@ impl Segmenter {
                     || gap < st.min_rest
                     || (gap < CONTINUATION_GAP
                         && p.settled < st.offset_hold + st.rest_window
-                        && cosine(p.arrival, departure) > CONTINUATION_COS
                         && self.drifts(self.floor, on))
             });
         let (on, m) = match continued {
@@ -208,7 +181,6 @@ impl Segmenter {
             at_bar: check.is_some() && failure.is_none(),
             from_bar,
             settled,
-            arrival: self.arrival(on, off, &rest_q),
         });
         self.emit(on, off, &m, verdict, Some(rest_before), rest, check, out);
         self.floor = off;
