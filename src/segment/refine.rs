@@ -52,14 +52,7 @@ pub(super) fn mean(q: &[[f64; 2]]) -> [f64; 2] {
 impl Segmenter {
     /// Half-width in samples of the smoothing used to locate the rise.
     fn smooth_samples(&self) -> usize {
-        let dt = self
-            .buf
-            .iter()
-            .rev()
-            .take(2)
-            .map(|s| s.t)
-            .fold(f64::NAN, |a, b| a - b);
-        let dt = if dt.is_finite() && dt > 0.0 { dt } else { 0.01 };
+        let dt = self.sampling_interval().unwrap_or(0.01);
         ((self.half() / dt).round() as usize).max(1)
     }
 

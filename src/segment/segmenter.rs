@@ -129,6 +129,11 @@ impl Segmenter {
             .map(|s| [s[0].max(floor), s[1].max(floor)])
     }
 
+    /// Mean sampling interval so far (s), once two samples have been seen.
+    pub(super) fn sampling_interval(&self) -> Option<f64> {
+        self.dt.filter(|dt| dt.is_finite() && *dt > 0.0)
+    }
+
     /// Half-width of the smoothing window (s): `speed_window / 2`, widened to hold
     /// `min_window_samples` at the measured sampling interval.
     pub(super) fn half(&self) -> f64 {
