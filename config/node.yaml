@@ -29,8 +29,9 @@ rioc:
       rest_fraction: 0.03         # ... or this fraction of the peak speed, if larger
       precise_rest_noise: 0.001   # clean angles (3 noise std below this): boundaries exact on the angles [rad]
       noise_floor_deg: 0.01       # floor of the measured noise used by the tests [deg]
-      min_rest: 0.05              # floor: rest required before an onset [s]; with less after a movement that neither ended nor started on the bar, the new one continues it
-                                  # the previous one if that one neither started nor ended on the bar
+      min_rest: 0.05              # floor: rest required before an onset [s] (after a movement that came to rest, its still time counts);
+                                  # with less, or within 0.4 s while the previous one never settled and the posture moved in between,
+                                  # the new movement continues the previous one if that one neither started nor ended on the bar
       min_duration: 0.2           # floor: shorter movements are rejected [s]
       max_duration: 4.0           # cap: longer movements are rejected [s]
       max_gap: 0.25               # a larger gap in the stream restarts segmentation [s]

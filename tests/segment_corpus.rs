@@ -496,13 +496,13 @@ macro_rules! class_tests {
 
 class_tests! {
     class_baseline => Baseline;
-    #[ignore = "issue 7 open: median onset error 48 ms > 30 ms on 3 sessions"]
+    #[ignore = "issue 7 open: median onset error 48 ms > 30 ms on 3 sessions (recall 1.00)"]
     class_small_movements => SmallMovements;
     class_large_movements => LargeMovements;
-    #[ignore = "issue 7 open: recall 1.00 now, but median onset error 52 ms > 30 ms on 3 sessions"]
+    #[ignore = "issue 7 open: one of 17 pointing movements rejected (recall 0.94): a slow DOC movement whose continued chain ends before its slow end"]
     class_slow_movements => SlowMovements;
     class_fast_movements => FastMovements;
-    #[ignore = "issue 7 open: one pointing movement rejected, one false acceptance (recall 0.94)"]
+    #[ignore = "issue 7 open: median onset error 41 ms > 30 ms on 3 sessions (recall 1.00)"]
     class_starts_near_the_bar => StartsNearTheBar;
     #[ignore = "issue 7 open: median onset error 71 ms > 30 ms on 3 sessions"]
     class_returns_near_the_bar => ReturnsNearTheBar;

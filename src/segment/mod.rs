@@ -14,12 +14,19 @@
 //! - `segmenter`: the state machine. An onset is a smoothed posture several noise
 //!   standard deviations away from the rest posture; the movement ends after a hold at
 //!   rest (every joint's slope within the noise).
-//! - `boundary`: onset and offset refined on the posture (a power-law departure fit).
+//! - `boundary`: the departure fit (the first half of a point-to-point profile) that
+//!   `refine` uses to place the onset and the offset on the posture; `refine` also bounds
+//!   the offset by the last posture clearly away from the final rest and ends the final
+//!   rest where the next movement's slow start begins.
+//! - `pause`: a detection that is two movements with a brief pause between (a pointing
+//!   movement and its return, paused on the bar; a return and the next pointing movement,
+//!   paused off it) is split there.
 //! - [`verdict`]: the pointing test: the final rest's mean fingertip x on the bar within
 //!   `pointing_factor` standard deviations (joint noise through the arm Jacobian), floored
 //!   at `pointing_floor` and capped by `bar_tolerance`; [`pointing_test`] is pure.
-//! - `close`: the checks in order (rest before, duration floors and caps, pointing) and
-//!   the emitted [`Segment`], which carries the rests around the movement.
+//! - `close`: continuation of a movement that nearly stopped on its way, the checks in
+//!   order (rest before, duration floors and caps, pointing) and the emitted [`Segment`],
+//!   which carries the rests around the movement.
 //!
 //! The absolute speeds and durations of [`SegmenterSettings`] are only floors and caps.
 

@@ -64,11 +64,15 @@ pub struct SegmenterSettings {
     pub precise_rest_noise: f64,
     /// Floor on the measured noise used in the tests (deg); also the noise of clean data.
     pub noise_floor_deg: f64,
-    /// Floor: rest required before an onset (s). A movement with less rest before it, when
-    /// the previous one neither started nor ended on the bar, continues that one (a slow
-    /// movement that nearly stopped on its way: the speed of a DOC optimum dips near zero
-    /// where a joint reverses) and the two are emitted again as one; after a return (from
-    /// the bar) it is rejected.
+    /// Floor: rest required before an onset (s): from the previous offset to the refined
+    /// onset, or, after a movement that came to rest, at least how long that one was seen
+    /// still. A movement with less rest before it, or starting within 0.4 s of the previous
+    /// offset while that one was never seen still for `offset_hold + rest_window` and the
+    /// posture moved in between (the slow end of a slow movement reads as still),
+    /// continues the previous one when that one neither started nor ended on the bar (a
+    /// slow movement that nearly stopped on its way: the speed of a DOC optimum dips near
+    /// zero where a joint reverses): the two are emitted again as one. A return (from the
+    /// bar) is never continued; a movement after it with too little rest is rejected.
     pub min_rest: f64,
     /// Floor: shorter movements are rejected (s).
     pub min_duration: f64,
