@@ -80,7 +80,7 @@ impl Segmenter {
         }
         match self.pause_split(&m, on, off, until, end_rest) {
             Some(p) => {
-                self.conclude(m, on, p.off, p.last, p.settled, out);
+                self.conclude(m, p.first_on, p.off, p.last, p.settled, out);
                 self.conclude(p.next, p.on, off, until, settled, out);
             }
             None => self.conclude(m, on, off, until, settled, out),

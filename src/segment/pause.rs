@@ -14,7 +14,8 @@ const PAUSE_RESOLUTION: f64 = 0.2;
 /// Where a detected movement splits at a pause.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct BarPause {
-    /// Refined offset of the first movement (global index).
+    /// Refined onset and offset of the first movement (global indices).
+    pub first_on: usize,
     pub off: usize,
     /// Last sample of the pause: the end of the first movement's final rest.
     pub last: usize,
@@ -90,7 +91,9 @@ impl Segmenter {
                 && s.fit.level_sigmas(end_rest, final_rest.len(), sigma) > st.onset_sigmas
         };
         let (mut best, mut run): (Option<(usize, usize)>, Option<usize>) = (None, None);
-        for g in on + 1..off {
+        // From the detection on: the onset refined over both movements may skip a small
+        // first one.
+        for g in m.detect.max(on) + 1..off {
             match (paused(g), run) {
                 (true, None) => run = Some(g),
                 (false, Some(a)) => {
@@ -112,10 +115,11 @@ impl Segmenter {
         if !placed(at, pause.len()) {
             return None;
         }
+        let first_on = self.onset(m, b, Some(at)).min(on);
         let first = self
-            .offset(m, on, b, at)
-            .max(self.last_away(on, a, at, pause.len()))
-            .clamp(on + 1, b);
+            .offset(m, first_on, b, at)
+            .max(self.last_away(first_on, a, at, pause.len()))
+            .clamp(first_on + 1, b);
         let next = Motion {
             detect: b,
             rest_mean: at,
@@ -127,6 +131,7 @@ impl Segmenter {
             .onset(&next, until, Some(end_rest))
             .clamp(first + 1, off - 1);
         Some(BarPause {
+            first_on,
             off: first,
             last: b,
             settled: self.buf[b - self.base].t - self.buf[a - self.base].t,
