@@ -1,7 +1,7 @@
 //! Closing a movement: refined boundaries, the checks in order, and the emitted segment.
 
 use super::movement::{RestPosture, Segment, REST_BEFORE_TAIL_S};
-use super::refine::mean;
+use super::refine::{mean, FinalRest};
 use super::segmenter::{Phase, Segmenter};
 use super::speed::line_fit;
 use super::verdict::{pointing_test, posture_test, PointingCheck, Verdict};
@@ -62,19 +62,15 @@ impl Segmenter {
         let still = m.still_since.unwrap_or(until);
         let settled = self.buf[until - self.base].t - self.buf[still - self.base].t;
         let until = self.settled_end(still, until);
-        let tail: Vec<[f64; 2]> = self
-            .buf
-            .range(still - self.base..=until - self.base)
-            .map(|s| s.q)
-            .collect();
+        let tail = self.postures(still, until);
         let end_rest = mean(&tail);
         let on = self.onset(&m, until, Some(end_rest));
-        let mut off = self.offset(&m, on, until, end_rest).max(self.last_away(
-            on,
-            still.max(on),
-            end_rest,
-            tail.len(),
-        ));
+        let rest = FinalRest {
+            from: still.max(on),
+            mean: end_rest,
+            samples: tail.len(),
+        };
+        let mut off = self.offset(&m, on, until, &rest);
         if off <= on {
             off = still.max(on + 1).min(until);
         }

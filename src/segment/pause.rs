@@ -4,8 +4,9 @@
 
 use super::close::Motion;
 use super::refine::mean;
+use super::refine::FinalRest;
 use super::segmenter::Segmenter;
-use super::verdict::{pointing_test, posture_test, PointingTolerance};
+use super::verdict::{pointing_test, posture_test};
 
 /// A pause must be told from motion at this fraction of the movement's peak speed: with
 /// more noise (or a slower movement) the centred window cannot see a pause.
@@ -13,7 +14,7 @@ const PAUSE_RESOLUTION: f64 = 0.2;
 
 /// Where a detected movement splits at a pause.
 #[derive(Debug, Clone, Copy)]
-pub(super) struct BarPause {
+pub(super) struct PauseSplit {
     /// Refined onset and offset of the first movement (global indices).
     pub first_on: usize,
     pub off: usize,
@@ -27,15 +28,6 @@ pub(super) struct BarPause {
 }
 
 impl Segmenter {
-    /// Tolerances of the pointing test, from the settings.
-    pub(super) fn tolerance(&self) -> PointingTolerance {
-        PointingTolerance {
-            factor: self.settings.pointing_factor,
-            floor: self.settings.pointing_floor,
-            cap: self.settings.bar_tolerance,
-        }
-    }
-
     /// A movement `m` refined to `on..=off` (final rest `off..=until`, mean `end_rest`)
     /// that is two movements with a pause between, which came to rest too briefly for the
     /// movement to close: either it starts off the bar, ends farther from it than
@@ -54,14 +46,10 @@ impl Segmenter {
         off: usize,
         until: usize,
         end_rest: [f64; 2],
-    ) -> Option<BarPause> {
+    ) -> Option<PauseSplit> {
         let sigma = self.sigma()?;
         let tol = self.tolerance();
-        let final_rest: Vec<[f64; 2]> = self
-            .buf
-            .range(off - self.base..=until - self.base)
-            .map(|s| s.q)
-            .collect();
+        let final_rest = self.postures(off, until);
         let end = pointing_test(&self.target, &final_rest, sigma, &tol)?;
         let from_bar =
             posture_test(&self.target, m.rest_mean, m.rest_samples, sigma, &tol).passed();
@@ -106,20 +94,18 @@ impl Segmenter {
             }
         }
         let (a, b) = best?;
-        let pause: Vec<[f64; 2]> = self
-            .buf
-            .range(a - self.base..=b - self.base)
-            .map(|s| s.q)
-            .collect();
+        let pause = self.postures(a, b);
         let at = mean(&pause);
         if !placed(at, pause.len()) {
             return None;
         }
         let first_on = self.onset(m, b, Some(at)).min(on);
-        let first = self
-            .offset(m, first_on, b, at)
-            .max(self.last_away(first_on, a, at, pause.len()))
-            .clamp(first_on + 1, b);
+        let rest = FinalRest {
+            from: a,
+            mean: at,
+            samples: pause.len(),
+        };
+        let first = self.offset(m, first_on, b, &rest).clamp(first_on + 1, b);
         let next = Motion {
             detect: b,
             rest_mean: at,
@@ -130,7 +116,7 @@ impl Segmenter {
         let second = self
             .onset(&next, until, Some(end_rest))
             .clamp(first + 1, off - 1);
-        Some(BarPause {
+        Some(PauseSplit {
             first_on,
             off: first,
             last: b,

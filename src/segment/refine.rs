@@ -49,6 +49,15 @@ pub(super) fn mean(q: &[[f64; 2]]) -> [f64; 2] {
     ]
 }
 
+/// The final rest of a movement: from its first sample `from` (global index), its mean
+/// posture over `samples` samples.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct FinalRest {
+    pub from: usize,
+    pub mean: [f64; 2],
+    pub samples: usize,
+}
+
 impl Segmenter {
     /// Half-width in samples of the smoothing used to locate the rise.
     fn smooth_samples(&self) -> usize {
@@ -65,10 +74,8 @@ impl Segmenter {
             .range(lo - self.base..=until - self.base)
             .map(|s| (s.t, s.q))
             .unzip();
-        let raw = self.noise.sigma().unwrap_or([0.0; 2]);
         let sigma = self.sigma().unwrap_or([1e-3; 2]);
-        if 3.0 * raw[0].max(raw[1]) < self.settings.precise_rest_noise {
-            let eps = 3.0 * raw[0].max(raw[1]) + 1e-9;
+        if let Some(eps) = self.clean_eps() {
             let dev: Vec<f64> = q
                 .iter()
                 .map(|p| {
@@ -138,19 +145,24 @@ impl Segmenter {
     }
 
     /// Refined offset (global index) between the onset `on` and the end of rest `until`,
-    /// with the final rest's mean posture `end_rest`.
-    pub(super) fn offset(&self, m: &Motion, on: usize, until: usize, end_rest: [f64; 2]) -> usize {
+    /// with the final rest `rest`: never before the last posture clearly away from the
+    /// final rest ([`Self::last_away`]).
+    pub(super) fn offset(&self, m: &Motion, on: usize, until: usize, rest: &FinalRest) -> usize {
+        let away = self.last_away(on, rest.from, rest.mean, rest.samples);
+        self.fitted_offset(m, on, until, rest.mean).max(away)
+    }
+
+    /// The offset from the posture alone (see [`Self::offset`]).
+    fn fitted_offset(&self, m: &Motion, on: usize, until: usize, end_rest: [f64; 2]) -> usize {
         let (t, q): (Vec<f64>, Vec<[f64; 2]>) = self
             .buf
             .range(on - self.base..=until - self.base)
             .map(|s| (s.t, s.q))
             .unzip();
-        let raw = self.noise.sigma().unwrap_or([0.0; 2]);
         let sigma = self.sigma().unwrap_or([1e-3; 2]);
         let rt: Vec<f64> = t.iter().rev().map(|x| -x).collect();
         let rq: Vec<[f64; 2]> = q.iter().rev().copied().collect();
-        if 3.0 * raw[0].max(raw[1]) < self.settings.precise_rest_noise {
-            let eps = 3.0 * raw[0].max(raw[1]) + 1e-9;
+        if let Some(eps) = self.clean_eps() {
             let dev: Vec<f64> = rq
                 .iter()
                 .map(|p| (p[0] - end_rest[0]).abs().max((p[1] - end_rest[1]).abs()))
@@ -189,20 +201,10 @@ impl Segmenter {
     /// posture is more than `onset_sigmas` from the final rest's mean `end_rest` (over
     /// `rest_samples` samples): the movement cannot have ended before it (`on` when there
     /// is none, or for clean data, whose boundaries are exact).
-    pub(super) fn last_away(
-        &self,
-        on: usize,
-        until: usize,
-        end_rest: [f64; 2],
-        rest_samples: usize,
-    ) -> usize {
-        let raw = self.noise.sigma().unwrap_or([0.0; 2]);
-        let Some(sigma) = self.sigma() else {
+    fn last_away(&self, on: usize, until: usize, end_rest: [f64; 2], rest_samples: usize) -> usize {
+        let Some(sigma) = self.sigma().filter(|_| self.clean_eps().is_none()) else {
             return on;
         };
-        if 3.0 * raw[0].max(raw[1]) < self.settings.precise_rest_noise {
-            return on;
-        }
         (on..=until)
             .rev()
             .find(|&g| {
@@ -220,21 +222,14 @@ impl Segmenter {
     /// smoothed posture is within `still_sigmas` of the mean of the run's first half.
     pub(super) fn settled_end(&self, still: usize, until: usize) -> usize {
         let n = until + 1 - still;
-        let raw = self.noise.sigma().unwrap_or([0.0; 2]);
-        let Some(sigma) = self.sigma() else {
+        let Some(sigma) = self.sigma().filter(|_| self.clean_eps().is_none()) else {
             return until;
         };
-        if n < 6 || 3.0 * raw[0].max(raw[1]) < self.settings.precise_rest_noise {
+        if n < 6 {
             return until;
         }
         let half = n / 2;
-        let first = mean(
-            &self
-                .buf
-                .range(still - self.base..still + half - self.base)
-                .map(|s| s.q)
-                .collect::<Vec<_>>(),
-        );
+        let first = mean(&self.postures(still, still + half - 1));
         let mut g = until;
         while g > still + half
             && self.buf[g - self.base].fit.level_sigmas(first, half, sigma)

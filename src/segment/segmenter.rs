@@ -6,7 +6,7 @@ use super::movement::{Segment, SegmenterStats};
 use super::noise::{residual, NoiseEstimator};
 use super::settings::{SegmenterSettings, SettingsError};
 use super::speed::{line_fit, window_fit, window_speed, Fit, Sample};
-use super::verdict::PointingTarget;
+use super::verdict::{PointingTarget, PointingTolerance};
 use std::collections::VecDeque;
 
 #[derive(Debug, Clone, Copy)]
@@ -127,6 +127,32 @@ impl Segmenter {
         self.noise
             .sigma()
             .map(|s| [s[0].max(floor), s[1].max(floor)])
+    }
+
+    /// When 3 standard deviations of the measured noise are below `precise_rest_noise`
+    /// (clean data, boundaries placed exactly on the angles): the deviation (rad) above
+    /// which a posture has left its rest.
+    pub(super) fn clean_eps(&self) -> Option<f64> {
+        let raw = self.noise.sigma().unwrap_or([0.0; 2]);
+        let three = 3.0 * raw[0].max(raw[1]);
+        (three < self.settings.precise_rest_noise).then_some(three + 1e-9)
+    }
+
+    /// Tolerances of the pointing test, from the settings.
+    pub(super) fn tolerance(&self) -> PointingTolerance {
+        PointingTolerance {
+            factor: self.settings.pointing_factor,
+            floor: self.settings.pointing_floor,
+            cap: self.settings.bar_tolerance,
+        }
+    }
+
+    /// Angles of the samples `from..=to` (global indices).
+    pub(super) fn postures(&self, from: usize, to: usize) -> Vec<[f64; 2]> {
+        self.buf
+            .range(from - self.base..=to - self.base)
+            .map(|s| s.q)
+            .collect()
     }
 
     /// Mean sampling interval so far (s), once two samples have been seen.
