@@ -682,3 +682,37 @@ fn a_return_is_never_continued() {
         "no return closely followed in 40 sessions"
     );
 }
+
+/// No return ending 1.5 cm or more from the bar is accepted, on two sessions of `rioc
+/// bench segment` that accepted one before (at 1 deg noise): 1000062 and 3000140, a slow
+/// return closed on its way whose final rest is 1-3 samples: 4 sigma_x was beyond the cap,
+/// and the cap alone let it pass. (2000161, a return and the next pointing movement with a
+/// 176 ms pause the noise hides, detected as one movement from the bar to the bar, is
+/// still accepted: see the closing note of issue 7.)
+#[test]
+fn a_return_ending_off_the_bar_is_not_accepted_at_high_noise() {
+    let settings = ScenarioSettings::class(ScenarioClass::Mixed);
+    let seg = SegmenterSettings::default();
+    let mut returns = 0;
+    for seed in [1_000_062, 3_000_140] {
+        let s = &sessions(&settings, seed..seed + 1)[0];
+        let (d, _) = segment::detect(&seg, target(), s).expect("segmenter");
+        let score = match_session(&s.labels, &d);
+        for (l, (outcome, _)) in s.labels.iter().zip(&score.outcomes) {
+            if l.kind != LabelKind::Return || l.ambiguous || l.end_offset_m.abs() < 0.015 {
+                continue;
+            }
+            returns += 1;
+            assert_ne!(
+                *outcome,
+                rioc::recording::scenario::Outcome::Pointing,
+                "seed {}: return {:.2}-{:.2} s ending {:.3} m from the bar accepted",
+                s.seed,
+                l.start,
+                l.end,
+                l.end_offset_m
+            );
+        }
+    }
+    assert!(returns >= 8, "only {returns} returns in the 2 sessions");
+}

@@ -42,6 +42,11 @@ pub(super) struct Previous {
 /// [`Segmenter::conclude`]).
 const CONTINUATION_GAP: f64 = 0.4;
 
+/// A movement starting less than this after the previous one's offset (s) continues it
+/// when that one never settled: half the shortest pause between two movements the
+/// segmenter must keep apart (150 ms), too short a gap for the drift test to measure.
+const NEAR_STOP_GAP: f64 = 0.075;
+
 impl Segmenter {
     /// Whether the posture moved between the samples `from` and `to` (global indices):
     /// the slope of a line through them is beyond `still_sigmas` of the noise on some
@@ -97,10 +102,11 @@ impl Segmenter {
         // A movement continues the previous one (that one nearly stopped on its way: the
         // two are one movement, emitted again from the previous onset) when that one neither
         // ended nor started on the bar and there was no rest between them: the refined onset
-        // is the previous offset (or the sample after) or less than `min_rest` after it, or
-        // less than CONTINUATION_GAP after it while the previous one was never seen still
-        // for `offset_hold + rest_window` and the posture moved in the gap (the slow end of
-        // a slow movement reads as still). A return (from the bar) is never continued.
+        // is the previous offset (or the sample after) or less than `min_rest` after it; or
+        // the previous one was never seen still for `offset_hold + rest_window` (the slow end
+        // of a slow movement reads as still) and the onset is less than NEAR_STOP_GAP after
+        // it, or less than CONTINUATION_GAP after it and the posture moved in the gap. A
+        // return (from the bar) is never continued.
         let gap = self.buf[on - self.base].t - self.floor_t;
         let sigma = self.sigma().unwrap_or([0.0; 2]);
         let st = &self.settings;
@@ -108,11 +114,11 @@ impl Segmenter {
             .previous
             .filter(|p| p.off == self.floor && p.on >= self.base && !p.at_bar && !p.from_bar)
             .filter(|p| {
+                let unsettled = p.settled < st.offset_hold + st.rest_window;
                 on <= self.floor + 1
                     || gap < st.min_rest
-                    || (gap < CONTINUATION_GAP
-                        && p.settled < st.offset_hold + st.rest_window
-                        && self.drifts(self.floor, on))
+                    || (unsettled && gap < NEAR_STOP_GAP)
+                    || (gap < CONTINUATION_GAP && unsettled && self.drifts(self.floor, on))
             });
         let (on, m) = match continued {
             Some(p) => (

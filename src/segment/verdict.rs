@@ -28,7 +28,14 @@ pub enum Verdict {
     Rejected(String),
 }
 
-/// Tolerances of the pointing test (m): `factor * sigma_x`, clamped to `[floor, cap]`.
+/// A pointing test passes only with the fingertip at least this many `sigma_x` inside the
+/// cap: a rest too short or too noisy to tell the bar from `cap` away (a return ending just
+/// beyond the cap, measured over a few samples) must not pass by chance; one ending at the
+/// cap passes with at most 2.3 % probability.
+pub const CAP_MARGIN_SIGMAS: f64 = 2.0;
+
+/// Tolerances of the pointing test (m): `factor * sigma_x`, clamped to `[floor, cap]`, and
+/// never more than `cap - CAP_MARGIN_SIGMAS * sigma_x` (nor below 0).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PointingTolerance {
     pub factor: f64,
@@ -64,7 +71,8 @@ impl PointingCheck {
             format!(
                 "pointing test: ends with the fingertip at x = {:.4} m, {:.4} m from the bar at \
                  {:.4} m; tolerance {:.4} m ({:.1} x sigma_x {:.5} m over {} rest samples, \
-                 floor {:.4} m, cap {:.4} m): not a pointing movement",
+                 floor {:.4} m, cap {:.4} m less {CAP_MARGIN_SIGMAS} sigma_x): not a pointing \
+                 movement",
                 self.x_end,
                 self.miss,
                 bar_x,
@@ -113,7 +121,10 @@ pub fn posture_test(
     let x_end = target.fingertip_x(mean);
     let g = fingertip_x_gradient(target.l1, target.l2, mean);
     let sigma_x = ((g[0] * noise[0]).powi(2) + (g[1] * noise[1]).powi(2)).sqrt() / n.sqrt();
-    let tolerance = (tol.factor * sigma_x).max(tol.floor).min(tol.cap);
+    let tolerance = (tol.factor * sigma_x)
+        .max(tol.floor)
+        .min(tol.cap)
+        .min((tol.cap - CAP_MARGIN_SIGMAS * sigma_x).max(0.0));
     PointingCheck {
         x_end,
         sigma_x,
@@ -168,9 +179,49 @@ mod tests {
         let q = [[-0.3, 1.2]];
         let quiet = pointing_test(&TARGET, &q, [0.0, 0.0], &TOL).expect("sample");
         assert_eq!(quiet.tolerance, 0.003);
-        let loud = pointing_test(&TARGET, &q, [0.5, 0.5], &TOL).expect("sample");
-        assert_eq!(loud.tolerance, 0.015);
+        // Noisy enough for 4 sigma_x to pass the cap, but 2 sigma_x inside it.
+        let s = 0.015 / 5.0 / grad_norm(q[0]);
+        let loud = pointing_test(&TARGET, &q, [s, s], &TOL).expect("sample");
+        assert!((loud.sigma_x - 0.003).abs() < 1e-12, "{}", loud.sigma_x);
+        assert_eq!(loud.tolerance, 0.015 - 2.0 * loud.sigma_x);
+        let louder = pointing_test(&TARGET, &q, [0.5, 0.5], &TOL).expect("sample");
+        assert_eq!(louder.tolerance, 0.0);
         assert!(pointing_test(&TARGET, &[], [0.0, 0.0], &TOL).is_none());
+    }
+
+    /// |d x / d q| at `q` (the fingertip's sensitivity to equal noise on both joints).
+    fn grad_norm(q: [f64; 2]) -> f64 {
+        let g = fingertip_x_gradient(TARGET.l1, TARGET.l2, q);
+        g[0].hypot(g[1])
+    }
+
+    /// Shoulder angle `q1` with the elbow putting the fingertip at `x`.
+    fn at_x(q1: f64, x: f64) -> [f64; 2] {
+        let c = (x - 0.3 * q1.cos()) / 0.4;
+        [q1, c.acos() - q1]
+    }
+
+    #[test]
+    fn a_short_noisy_rest_beyond_the_cap_does_not_pass_by_chance() {
+        // A return ending 1.6 cm from the bar, measured over 3 samples whose mean landed
+        // 1.1 cm from it: sigma_x 4.5 mm, so 4 sigma_x is beyond the cap and the cap alone
+        // would pass it; 2 sigma_x inside the cap leaves 6 mm.
+        let q = at_x(-0.3, 0.539);
+        let s = 0.0045 * 3f64.sqrt() / grad_norm(q);
+        let check = pointing_test(&TARGET, &[q; 3], [s, s], &TOL).expect("samples");
+        assert!((check.miss - 0.011).abs() < 1e-12);
+        assert!(
+            (check.tolerance - 0.006).abs() < 1e-9,
+            "{}",
+            check.tolerance
+        );
+        assert!(!check.passed());
+        // The same miss measured over a long quiet rest: far beyond 4 sigma_x.
+        let quiet = pointing_test(&TARGET, &vec![q; 100], [1e-4, 1e-4], &TOL).expect("samples");
+        assert!(!quiet.passed() && quiet.tolerance == 0.003);
+        // On the bar, the short noisy rest passes.
+        let on = pointing_test(&TARGET, &[at_x(-0.3, 0.553); 3], [s, s], &TOL).expect("samples");
+        assert!(on.passed(), "{on:?}");
     }
 
     #[test]
