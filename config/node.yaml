@@ -37,7 +37,7 @@ rioc:
       max_gap: 0.25               # a larger gap in the stream restarts segmentation [s]
       pointing_factor: 4.0        # pointing: final rest's mean fingertip x within this x its std of bar_x,
       pointing_floor: 0.003       # ... floored at this [m]
-      bar_tolerance: 0.015        # ... and capped at this [m]
+      bar_tolerance: 0.015        # ... and capped at this less 2 std [m]
     ioc:                          # identification (crate::ioc::IocSettings; others default;
                                   # the DOC solver is the `solver` section of arm_config)
       nodes: 50                   # DOC grid intervals N

@@ -23,7 +23,8 @@
 //!   paused off it) is split there.
 //! - [`verdict`]: the pointing test: the final rest's mean fingertip x on the bar within
 //!   `pointing_factor` standard deviations (joint noise through the arm Jacobian), floored
-//!   at `pointing_floor` and capped by `bar_tolerance`; [`pointing_test`] is pure.
+//!   at `pointing_floor` and capped by `bar_tolerance` less 2 sigma_x; [`pointing_test`] is
+//!   pure.
 //! - `close`: continuation of a movement that nearly stopped on its way, the checks in
 //!   order (rest before, duration floors and caps, pointing) and the emitted [`Segment`],
 //!   which carries the rests around the movement.

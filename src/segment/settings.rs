@@ -66,9 +66,10 @@ pub struct SegmenterSettings {
     pub noise_floor_deg: f64,
     /// Floor: rest required before an onset (s): from the previous offset to the refined
     /// onset, or, after a movement that came to rest, at least how long that one was seen
-    /// still. A movement with less rest before it, or starting within 0.4 s of the previous
-    /// offset while that one was never seen still for `offset_hold + rest_window` and the
-    /// posture moved in between (the slow end of a slow movement reads as still),
+    /// still. A movement with less rest before it, or, while the previous one was never seen
+    /// still for `offset_hold + rest_window` (the slow end of a slow movement reads as
+    /// still), starting within 75 ms of its offset or within 0.4 s with the posture moving
+    /// in between,
     /// continues the previous one when that one neither started nor ended on the bar (a
     /// slow movement that nearly stopped on its way: the speed of a DOC optimum dips near
     /// zero where a joint reverses): the two are emitted again as one. A return (from the
@@ -85,7 +86,8 @@ pub struct SegmenterSettings {
     pub pointing_factor: f64,
     /// ... with at least this tolerance (floor, m) ...
     pub pointing_floor: f64,
-    /// ... and at most this one (cap, m).
+    /// ... and at most this one (cap, m), less 2 standard deviations (a final rest too short
+    /// or too noisy to tell the bar from the cap does not pass by chance).
     pub bar_tolerance: f64,
 }
 
