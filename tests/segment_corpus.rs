@@ -499,7 +499,7 @@ class_tests! {
     #[ignore = "issue 7 open: median onset error 48 ms > 30 ms on 3 sessions (recall 1.00)"]
     class_small_movements => SmallMovements;
     class_large_movements => LargeMovements;
-    #[ignore = "issue 7 open: one of 17 pointing movements rejected (recall 0.94): a slow DOC movement whose continued chain ends before its slow end"]
+    #[ignore = "issue 7 open: two of 17 pointing movements rejected (recall 0.88): slow DOC movements whose continued chain ends before the slow end (60 sessions of the class: recall 0.980, precision 0.980)"]
     class_slow_movements => SlowMovements;
     class_fast_movements => FastMovements;
     #[ignore = "issue 7 open: median onset error 41 ms > 30 ms on 3 sessions (recall 1.00)"]

@@ -32,8 +32,9 @@ pub(super) struct Previous {
     pub at_bar: bool,
     /// Whether its rest before was on the bar (it left the bar: a return).
     pub from_bar: bool,
-    /// How long it was seen still before it closed (s): rest the next movement has
-    /// before it, however early that one's refined onset lands.
+    /// How long it was seen still before it closed, up to where the next movement's slow
+    /// start began (s): rest the next movement has before it, however early that one's
+    /// refined onset lands.
     pub settled: f64,
 }
 
@@ -65,8 +66,9 @@ impl Segmenter {
 
     pub(super) fn close(&mut self, m: Motion, until: usize, out: &mut Vec<Segment>) {
         let still = m.still_since.unwrap_or(until);
-        let settled = self.buf[until - self.base].t - self.buf[still - self.base].t;
+        // Seen still up to where the next movement's slow start began.
         let until = self.settled_end(still, until);
+        let settled = self.buf[until - self.base].t - self.buf[still - self.base].t;
         let tail = self.postures(still, until);
         let end_rest = mean(&tail);
         let on = self.onset(&m, until, Some(end_rest));

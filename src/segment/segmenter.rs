@@ -9,6 +9,18 @@ use super::speed::{line_fit, window_fit, window_speed, Fit, Sample};
 use super::verdict::{PointingTarget, PointingTolerance};
 use std::collections::VecDeque;
 
+/// What a long still run is ([`Segmenter::creep`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Creep {
+    Rest,
+    /// The movement's slow end: the still run starts again at `last_third`.
+    SlowEnd {
+        last_third: usize,
+    },
+    /// The next movement's slow start after a rest.
+    NextStarted,
+}
+
 #[derive(Debug, Clone, Copy)]
 pub(super) enum Phase {
     Rest,
@@ -336,12 +348,14 @@ impl Segmenter {
                         if held(since, t)
                             >= self.settings.offset_hold + self.settings.rest_window =>
                     {
-                        // A rest that still creeps (a slow end: its first and last thirds
-                        // differ beyond the noise) is not the final rest yet: start the
-                        // still run again from its last third.
+                        // A rest that still creeps (its first and last thirds differ
+                        // beyond the noise) and slows down is the movement's slow end, not
+                        // the final rest yet: start the still run again from its last
+                        // third. One that speeds up is the next movement's slow start:
+                        // close (the final rest ends where that one begins).
                         match self.creep(since, g) {
-                            Some(last_third) => m.still_since = Some(last_third),
-                            None => {
+                            Creep::SlowEnd { last_third } => m.still_since = Some(last_third),
+                            Creep::Rest | Creep::NextStarted => {
                                 self.close(m, g, out);
                                 return;
                             }
@@ -399,15 +413,19 @@ impl Segmenter {
         line_fit(&self.buf, lo, j, tj).slope_sigmas(sigma) < st.still_sigmas
     }
 
-    /// The start (global index) of the last third of the still run `from..=to` when the
-    /// means of its first and last thirds differ by more than `creep_sigmas` standard
-    /// deviations on some joint (the posture still moves); `None` when it is a rest.
-    fn creep(&self, from: usize, to: usize) -> Option<usize> {
-        let sigma = self.sigma()?;
+    /// Whether the still run `from..=to` is a rest: it creeps when the means of its first
+    /// and last thirds differ by more than `creep_sigmas` standard deviations on some
+    /// joint. Creeping that slows down (the first step, first to middle third, is the
+    /// larger) is the slow end of the movement; creeping that speeds up is the slow start
+    /// of the next movement after a rest.
+    fn creep(&self, from: usize, to: usize) -> Creep {
+        let Some(sigma) = self.sigma() else {
+            return Creep::Rest;
+        };
         let n = to + 1 - from;
         let third = n / 3;
         if third < 2 {
-            return None;
+            return Creep::Rest;
         }
         let mean = |a: usize| {
             let sum = self
@@ -416,12 +434,22 @@ impl Segmenter {
                 .fold([0.0; 2], |acc, s| [acc[0] + s.q[0], acc[1] + s.q[1]]);
             [sum[0] / third as f64, sum[1] / third as f64]
         };
-        let (first, last) = (mean(from), mean(to + 1 - third));
+        let (first, middle, last) = (mean(from), mean(from + third), mean(to + 1 - third));
         let sd = (2.0 / third as f64).sqrt();
-        let z = (0..2)
-            .map(|k| (last[k] - first[k]).abs() / (sigma[k] * sd))
-            .fold(0.0, f64::max);
-        (z > self.settings.creep_sigmas).then_some(to + 1 - third)
+        let z = |a: [f64; 2], b: [f64; 2]| {
+            (0..2)
+                .map(|k| (b[k] - a[k]).abs() / (sigma[k] * sd))
+                .fold(0.0, f64::max)
+        };
+        if z(first, last) <= self.settings.creep_sigmas {
+            Creep::Rest
+        } else if z(middle, last) > z(first, middle) {
+            Creep::NextStarted
+        } else {
+            Creep::SlowEnd {
+                last_third: to + 1 - third,
+            }
+        }
     }
 
     /// Drops samples nobody can need any more: at rest, those older than the longest

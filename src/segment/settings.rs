@@ -51,7 +51,8 @@ pub struct SegmenterSettings {
     pub offset_hold: f64,
     /// The final rest must not creep: the mean postures of the first and last thirds of the
     /// still run before closing differ by at most this many standard deviations on every
-    /// joint (else the slow end of the movement is still going on).
+    /// joint. Else, if the creep slows down, the slow end of the movement is still going on;
+    /// if it speeds up, the next movement has begun and the movement closes.
     pub creep_sigmas: f64,
     /// Fallback boundary refinement (when the shape fit fails): onset and offset go where
     /// the speed falls to `max(rest_speed, rest_fraction * peak speed, noise)`.
