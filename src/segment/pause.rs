@@ -99,7 +99,7 @@ impl Segmenter {
         if !placed(at, pause.len()) {
             return None;
         }
-        let first_on = self.onset(m, b, Some(at)).min(on);
+        let first_on = self.onset(m, b, Some(at));
         let rest = FinalRest {
             from: a,
             mean: at,
