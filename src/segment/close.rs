@@ -119,8 +119,9 @@ impl Segmenter {
                 let unsettled = p.settled < st.offset_hold + st.rest_window;
                 on <= self.floor + 1
                     || gap < st.min_rest
-                    || (unsettled && gap < NEAR_STOP_GAP)
-                    || (gap < CONTINUATION_GAP && unsettled && self.drifts(self.floor, on))
+                    || (unsettled
+                        && (gap < NEAR_STOP_GAP
+                            || (gap < CONTINUATION_GAP && self.drifts(self.floor, on))))
             });
         let (on, m) = match continued {
             Some(p) => (

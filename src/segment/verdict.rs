@@ -121,9 +121,9 @@ pub fn posture_test(
     let x_end = target.fingertip_x(mean);
     let g = fingertip_x_gradient(target.l1, target.l2, mean);
     let sigma_x = ((g[0] * noise[0]).powi(2) + (g[1] * noise[1]).powi(2)).sqrt() / n.sqrt();
+    // `cap - margin` is the cap itself for a noise-free rest.
     let tolerance = (tol.factor * sigma_x)
         .max(tol.floor)
-        .min(tol.cap)
         .min((tol.cap - CAP_MARGIN_SIGMAS * sigma_x).max(0.0));
     PointingCheck {
         x_end,
@@ -197,7 +197,7 @@ mod tests {
 
     /// Shoulder angle `q1` with the elbow putting the fingertip at `x`.
     fn at_x(q1: f64, x: f64) -> [f64; 2] {
-        let c = (x - 0.3 * q1.cos()) / 0.4;
+        let c = (x - TARGET.l1 * q1.cos()) / TARGET.l2;
         [q1, c.acos() - q1]
     }
 
@@ -227,9 +227,7 @@ mod tests {
     #[test]
     fn a_miss_beyond_the_tolerance_fails_with_the_numbers() {
         // Elbow angle putting the fingertip 2 cm short of the bar.
-        let q1: f64 = -0.3;
-        let c = (0.53 - 0.3 * q1.cos()) / 0.4;
-        let q = [q1, c.acos() - q1];
+        let q = at_x(-0.3, 0.53);
         let check = pointing_test(&TARGET, &[q; 10], [1e-3, 1e-3], &TOL).expect("samples");
         assert!((check.x_end - 0.53).abs() < 1e-12);
         assert!(!check.passed());
@@ -238,7 +236,7 @@ mod tests {
             why.contains("pointing test") && why.contains("0.0200 m from the bar"),
             "{why}"
         );
-        let on = [q1, ((0.55 - 0.3 * q1.cos()) / 0.4).acos() - q1];
+        let on = at_x(-0.3, 0.55);
         let ok = pointing_test(&TARGET, &[on; 10], [1e-3, 1e-3], &TOL).expect("samples");
         assert!(ok.passed() && ok.failure(0.55).is_none());
     }
