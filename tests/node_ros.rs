@@ -10,7 +10,7 @@ mod node_support;
 use node_support::*;
 use std::path::PathBuf;
 use std::process::Command;
-use std::sync::OnceLock;
+use std::sync::{Mutex, OnceLock};
 
 fn python() -> PathBuf {
     let p = std::env::var_os("RIOC_PYTHON")
@@ -52,11 +52,22 @@ fn ros_env() -> PathBuf {
 const EXIT_NO_DISCOVERY: i32 = 3;
 
 /// Runs `python SCRIPT ARGS` inside a fresh network namespace with the ROS environment.
-/// Returns whether it exited 0 and what it printed. When DDS discovery did not complete
-/// (exit 3: rclpy's publisher never matched the node's subscription within 30 s, seen once in
-/// CI on 2 cores and in none of 35 local runs, also under load), the whole scenario runs once more in a
-/// new namespace, and both outputs are returned.
+/// Returns whether it exited 0 and what it printed.
+///
+/// The scenarios run one at a time. Started together (the test harness runs tests in
+/// parallel), 3 rclpy processes and 4 nodes start DDS at once on 2 cores, and Fast DDS
+/// sometimes never learned a node's endpoints: rclpy listed some of that node's topics but
+/// not its subscription. That is how the two-arm scenario failed in CI, twice in a row. With
+/// multicast switched on for the loopback (which makes it likelier), it happened in 4 of 34
+/// parallel runs here and in 0 of 14 serial ones. A network namespace does not isolate CPU.
+///
+/// When DDS discovery did not complete (exit 3: rclpy's publisher never matched the node's
+/// subscription within 30 s; the script prints what it did discover), the whole scenario
+/// runs once more in a new namespace, and both outputs are returned.
 fn run_in_netns(script: &str, args: &[String], domain: Option<&str>) -> (bool, String) {
+    static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+    // A scenario that panicked while holding the lock leaves it poisoned, not unusable.
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let (code, first) = run_once_in_netns(script, args, domain);
     if code != Some(EXIT_NO_DISCOVERY) {
         return (code == Some(0), first);

@@ -37,8 +37,8 @@ from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 from mcap_ros2.reader import read_ros2_messages
-from scenario_support import (EXIT_NO_DISCOVERY, NoDiscovery, check, from_recording, summary,
-                              wait_for)
+from scenario_support import (EXIT_NO_DISCOVERY, NoDiscovery, check, from_recording,
+                              no_discovery, summary, wait_for)
 
 def stamp(t):
     sec = math.floor(t)
@@ -117,7 +117,7 @@ def main():
                            and pub_be.get_subscription_count() > 0, 30)
         check(f"node subscribes to {a.topic} (reliable and best-effort publishers)", matched)
         if not matched:
-            raise NoDiscovery()
+            raise no_discovery(node)
         check("node is running", node_proc.poll() is None)
         time.sleep(0.5)
 

@@ -18,6 +18,16 @@ class NoDiscovery(Exception):
     """The publishers never matched the node's subscription; the remaining checks are skipped."""
 
 
+def no_discovery(node):
+    """Prints what `node` has discovered (nodes, topics) for the CI log; a NoDiscovery to raise.
+    A node missing from the list never completed participant discovery; a node listed
+    without its topics lost part of its endpoint discovery."""
+    print(f"discovered nodes: {sorted(node.get_node_names_and_namespaces())}", flush=True)
+    print(f"discovered topics: {sorted(t for t, _ in node.get_topic_names_and_types())}",
+          flush=True)
+    return NoDiscovery()
+
+
 def check(name, ok, detail=""):
     """Records one check and prints it as `ok   NAME: DETAIL` or `FAIL NAME: DETAIL`."""
     RESULTS.append(bool(ok))

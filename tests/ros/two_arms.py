@@ -29,8 +29,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rioc_msgs.msg import CostWeights, SubjectWeights
 from sensor_msgs.msg import JointState
 from mcap_ros2.reader import read_ros2_messages
-from scenario_support import (EXIT_NO_DISCOVERY, NoDiscovery, check, from_recording, summary,
-                              wait_for)
+from scenario_support import (EXIT_NO_DISCOVERY, NoDiscovery, check, from_recording,
+                              no_discovery, summary, wait_for)
 
 ARMS = ["left", "right"]
 
@@ -130,7 +130,7 @@ def main():
             check(f"/{arm}/rioc subscribes to /{arm}/joint_states", matched)
             discovered = discovered and matched
         if not discovered:
-            raise NoDiscovery()
+            raise no_discovery(node)
         for arm in ARMS:
             check(f"/{arm}/rioc accepts joint states before the recording",
                   warm_up(pubs[arm], recordings[arm][0][1],
