@@ -716,3 +716,46 @@ fn a_return_ending_off_the_bar_is_not_accepted_at_high_noise() {
     }
     assert!(returns >= 8, "only {returns} returns in the 2 sessions");
 }
+
+/// A slow movement that nearly stops on its way and was closed there with a final rest of
+/// its offset sample alone (it never came to rest) is continued by the rest of it when that
+/// starts within 0.4 s, even if the gap is too short to measure a drift: the bench sessions
+/// 3000197 (500 Hz, 0.1 deg, 110 ms gap) and 3000205 (30 Hz, 0.3 deg, 167 ms gap), where
+/// the pointing movement was missed and its second part accepted on its own before.
+#[test]
+fn a_slow_movement_closed_without_a_rest_is_continued() {
+    let settings = ScenarioSettings::class(ScenarioClass::Mixed);
+    let seg = SegmenterSettings::default();
+    let mut pointing = 0;
+    for seed in [3_000_197, 3_000_205] {
+        let s = &sessions(&settings, seed..seed + 1)[0];
+        let (d, _) = segment::detect(&seg, target(), s).expect("segmenter");
+        let score = match_session(&s.labels, &d);
+        for (l, (outcome, _)) in s.labels.iter().zip(&score.outcomes) {
+            if l.kind != LabelKind::Pointing || l.ambiguous {
+                continue;
+            }
+            pointing += 1;
+            assert_eq!(
+                *outcome,
+                rioc::recording::scenario::Outcome::Pointing,
+                "seed {}: pointing movement {:.2}-{:.2} s ({:.2} s, peak {:.2} rad/s) not found",
+                s.seed,
+                l.start,
+                l.end,
+                l.end - l.start,
+                l.peak_speed
+            );
+        }
+        let false_accepted = score.unmatched.iter().filter(|&&i| d[i].pointing).count();
+        assert_eq!(
+            false_accepted, 0,
+            "seed {}: a detection accepted that is no pointing movement",
+            s.seed
+        );
+    }
+    assert!(
+        pointing >= 8,
+        "only {pointing} pointing movements in the 2 sessions"
+    );
+}

@@ -36,6 +36,9 @@ pub(super) struct Previous {
     /// start began (s): rest the next movement has before it, however early that one's
     /// refined onset lands.
     pub settled: f64,
+    /// Samples of its final rest, from its offset to where it closed (one: it never came
+    /// to rest, the offset is the last sample seen still).
+    pub final_samples: usize,
 }
 
 /// A movement starting less than this after the previous one's offset (s) continues it
@@ -107,8 +110,9 @@ impl Segmenter {
         // is the previous offset (or the sample after) or less than `min_rest` after it; or
         // the previous one was never seen still for `offset_hold + rest_window` (the slow end
         // of a slow movement reads as still) and the onset is less than NEAR_STOP_GAP after
-        // it, or less than CONTINUATION_GAP after it and the posture moved in the gap. A
-        // return (from the bar) is never continued.
+        // it, or less than CONTINUATION_GAP after it and either the posture moved in the gap
+        // or the previous one's final rest was its offset sample alone. A return (from the
+        // bar) is never continued.
         let gap = self.buf[on - self.base].t - self.floor_t;
         let sigma = self.sigma().unwrap_or([0.0; 2]);
         let st = &self.settings;
@@ -121,7 +125,8 @@ impl Segmenter {
                     || gap < st.min_rest
                     || (unsettled
                         && (gap < NEAR_STOP_GAP
-                            || (gap < CONTINUATION_GAP && self.drifts(self.floor, on))))
+                            || (gap < CONTINUATION_GAP
+                                && (p.final_samples < 2 || self.drifts(self.floor, on)))))
             });
         let (on, m) = match continued {
             Some(p) => (
@@ -186,6 +191,7 @@ impl Segmenter {
             at_bar: check.is_some() && failure.is_none(),
             from_bar,
             settled,
+            final_samples: rest_q.len(),
         });
         self.emit(on, off, &m, verdict, Some(rest_before), rest, check, out);
         self.floor = off;
