@@ -30,7 +30,7 @@ rioc:
       precise_rest_noise: 0.001   # clean angles (3 noise std below this): boundaries exact on the angles [rad]
       noise_floor_deg: 0.01       # floor of the measured noise used by the tests [deg]
       min_rest: 0.05              # floor: rest required before an onset [s] (after a movement that came to rest, its still time counts);
-                                  # with less, or within 0.4 s while the previous one never settled and the posture moved in between,
+                                  # with less, or within 0.4 s while the previous one never settled and the posture moved in between (or its final rest was one sample),
                                   # the new movement continues the previous one if that one neither started nor ended on the bar
       min_duration: 0.2           # floor: shorter movements are rejected [s]
       max_duration: 4.0           # cap: longer movements are rejected [s]

@@ -499,7 +499,7 @@ class_tests! {
     #[ignore = "issue 7 open: median onset error 48 ms > 30 ms on 3 sessions (recall 1.00)"]
     class_small_movements => SmallMovements;
     class_large_movements => LargeMovements;
-    #[ignore = "issue 7 open: two of 17 pointing movements rejected (recall 0.88): slow DOC movements whose continued chain ends before the slow end (60 sessions of the class: recall 0.980, precision 0.980)"]
+    #[ignore = "issue 7 open: two of 17 pointing movements rejected (recall 0.88): slow DOC movements whose continued chain ends before the slow end (60 sessions of the class: recall 0.983, precision 0.983)"]
     class_slow_movements => SlowMovements;
     class_fast_movements => FastMovements;
     #[ignore = "issue 7 open: median onset error 41 ms > 30 ms on 3 sessions (recall 1.00)"]
@@ -757,5 +757,40 @@ fn a_slow_movement_closed_without_a_rest_is_continued() {
     assert!(
         pointing >= 8,
         "only {pointing} pointing movements in the 2 sessions"
+    );
+}
+
+/// A pointing movement and its return with a pause of 150-210 ms between them, detected as
+/// one movement, are split at the pause when the return ends off the bar by less than
+/// `bar_tolerance` but farther than the noise allows (1.3-1.5 cm, 0.05-0.1 deg): the bench
+/// sessions 2000056, 5000050 and 5000069, where the pointing movement was rejected with its
+/// return before.
+#[test]
+fn a_pointing_movement_and_a_return_ending_near_the_bar_are_split_at_the_pause() {
+    let settings = ScenarioSettings::class(ScenarioClass::Mixed);
+    let seg = SegmenterSettings::default();
+    let mut pointing = 0;
+    for seed in [2_000_056, 5_000_050, 5_000_069] {
+        let s = &sessions(&settings, seed..seed + 1)[0];
+        let (d, _) = segment::detect(&seg, target(), s).expect("segmenter");
+        let score = match_session(&s.labels, &d);
+        for (l, (outcome, _)) in s.labels.iter().zip(&score.outcomes) {
+            if l.kind != LabelKind::Pointing || l.ambiguous {
+                continue;
+            }
+            pointing += 1;
+            assert_eq!(
+                *outcome,
+                rioc::recording::scenario::Outcome::Pointing,
+                "seed {}: pointing movement {:.2}-{:.2} s not found",
+                s.seed,
+                l.start,
+                l.end
+            );
+        }
+    }
+    assert!(
+        pointing >= 12,
+        "only {pointing} pointing movements in the 3 sessions"
     );
 }

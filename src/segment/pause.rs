@@ -30,9 +30,10 @@ pub(super) struct PauseSplit {
 impl Segmenter {
     /// A movement `m` refined to `on..=off` (final rest `off..=until`, mean `end_rest`)
     /// that is two movements with a pause between, which came to rest too briefly for the
-    /// movement to close: either it starts off the bar, ends farther from it than
-    /// `bar_tolerance` and paused on the bar on its way (a pointing movement and its
-    /// return), or it starts on the bar, ends on it and paused farther from it than
+    /// movement to close: either it starts off the bar, does not end on it (fails the
+    /// pointing test: a return may end within `bar_tolerance`, only farther than the
+    /// noise allows) and paused on the bar on its way (a pointing movement and its return),
+    /// or it starts on the bar, ends on it and paused farther from it than
     /// `bar_tolerance` (a return and the next pointing movement). The pause is the longest
     /// run of samples strictly inside the movement that are still on the centred window
     /// (every joint's slope within `still_sigmas`, speed below `offset_speed`, and that test
@@ -55,7 +56,7 @@ impl Segmenter {
             posture_test(&self.target, m.rest_mean, m.rest_samples, sigma, &tol).passed();
         // Pointing then return: the pause is on the bar; return then pointing: off it.
         let on_bar = match (from_bar, end.passed()) {
-            (false, false) if end.miss > tol.cap => true,
+            (false, false) => true,
             (true, true) => false,
             _ => return None,
         };

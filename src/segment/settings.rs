@@ -70,7 +70,8 @@ pub struct SegmenterSettings {
     /// still. A movement with less rest before it, or, while the previous one was never seen
     /// still for `offset_hold + rest_window` (the slow end of a slow movement reads as
     /// still), starting within 75 ms of its offset or within 0.4 s with the posture moving
-    /// in between, continues the previous one when that one neither started nor ended on
+    /// in between or with a final rest of the offset sample alone (it never came to rest),
+    /// continues the previous one when that one neither started nor ended on
     /// the bar (a slow movement that nearly stopped on its way: the speed of a DOC optimum
     /// dips near zero where a joint reverses): the two are emitted again as one. A return
     /// (from the bar) is never continued; a movement after it with too little rest is
