@@ -12,7 +12,7 @@ use rioc::ipm::IpmSettings;
 use rioc::recording::scenario::score::abs_percentiles;
 use rioc::recording::scenario::{
     match_session, Detection, Generator, Label, LabelKind, Outcome, ScenarioClass,
-    ScenarioSettings, SensorModel, Session, Source, Tally,
+    ScenarioSettings, SensorModel, Session, SessionScore, Source, Tally,
 };
 use rioc::segment::{PointingTarget, SegmenterSettings};
 use std::path::PathBuf;
@@ -655,9 +655,7 @@ fn a_return_is_never_continued() {
         let (d, _) = segment::detect(&seg, target(), &s).expect("segmenter");
         for k in 1..d.len() {
             let first = &d[k - 1];
-            let overlap = |l: &rioc::recording::scenario::Label| {
-                (first.end.min(l.end) - first.start.max(l.start)).max(0.0)
-            };
+            let overlap = |l: &Label| (first.end.min(l.end) - first.start.max(l.start)).max(0.0);
             let most = s
                 .labels
                 .iter()
@@ -683,6 +681,66 @@ fn a_return_is_never_continued() {
     );
 }
 
+/// Sessions of `rioc bench segment` by their seed as `--dump` prints it (the mixed class;
+/// session k of `--seed S` has seed S x 1000003 + k), through the default segmenter: each
+/// with its detections and their match to the labels.
+fn bench_sessions(seeds: &[u64]) -> Vec<(Session, Vec<Detection>, SessionScore)> {
+    let g = generator(&ScenarioSettings::class(ScenarioClass::Mixed));
+    let seg = SegmenterSettings::default();
+    seeds
+        .iter()
+        .map(|&seed| {
+            let s = g
+                .session(seed)
+                .unwrap_or_else(|e| panic!("session {seed}: {e}"));
+            let (d, _) = segment::detect(&seg, target(), &s).expect("segmenter");
+            let score = match_session(&s.labels, &d);
+            (s, d, score)
+        })
+        .collect()
+}
+
+/// The labels of `kind` that are scored (not ambiguous), each with its outcome.
+fn scored<'a>(s: &'a Session, score: &SessionScore, kind: LabelKind) -> Vec<(&'a Label, Outcome)> {
+    s.labels
+        .iter()
+        .zip(&score.outcomes)
+        .filter(|(l, _)| l.kind == kind && !l.ambiguous)
+        .map(|(l, (outcome, _))| (l, *outcome))
+        .collect()
+}
+
+/// Asserts that every scored pointing movement of the bench `seeds` is found and accepted,
+/// and that there are at least `at_least` of them; the sessions, for further checks.
+fn every_pointing_movement_found(
+    seeds: &[u64],
+    at_least: usize,
+) -> Vec<(Session, Vec<Detection>, SessionScore)> {
+    let runs = bench_sessions(seeds);
+    let mut pointing = 0;
+    for (s, _, score) in &runs {
+        for (l, outcome) in scored(s, score, LabelKind::Pointing) {
+            pointing += 1;
+            assert_eq!(
+                outcome,
+                Outcome::Pointing,
+                "seed {}: pointing movement {:.2}-{:.2} s ({:.2} s, peak {:.2} rad/s) not found",
+                s.seed,
+                l.start,
+                l.end,
+                l.end - l.start,
+                l.peak_speed
+            );
+        }
+    }
+    assert!(
+        pointing >= at_least,
+        "only {pointing} pointing movements in the {} sessions",
+        seeds.len()
+    );
+    runs
+}
+
 /// No return ending 1.5 cm or more from the bar is accepted, on two sessions of `rioc
 /// bench segment` that accepted one before (at 1 deg noise): 1000062 and 3000140, a slow
 /// return closed on its way whose final rest is 1-3 samples: 4 sigma_x was beyond the cap,
@@ -691,21 +749,16 @@ fn a_return_is_never_continued() {
 /// still accepted: see the closing note of issue 7.)
 #[test]
 fn a_return_ending_off_the_bar_is_not_accepted_at_high_noise() {
-    let settings = ScenarioSettings::class(ScenarioClass::Mixed);
-    let seg = SegmenterSettings::default();
     let mut returns = 0;
-    for seed in [1_000_062, 3_000_140] {
-        let s = &sessions(&settings, seed..seed + 1)[0];
-        let (d, _) = segment::detect(&seg, target(), s).expect("segmenter");
-        let score = match_session(&s.labels, &d);
-        for (l, (outcome, _)) in s.labels.iter().zip(&score.outcomes) {
-            if l.kind != LabelKind::Return || l.ambiguous || l.end_offset_m.abs() < 0.015 {
+    for (s, _, score) in bench_sessions(&[1_000_062, 3_000_140]) {
+        for (l, outcome) in scored(&s, &score, LabelKind::Return) {
+            if l.end_offset_m.abs() < 0.015 {
                 continue;
             }
             returns += 1;
             assert_ne!(
-                *outcome,
-                rioc::recording::scenario::Outcome::Pointing,
+                outcome,
+                Outcome::Pointing,
                 "seed {}: return {:.2}-{:.2} s ending {:.3} m from the bar accepted",
                 s.seed,
                 l.start,
@@ -724,29 +777,7 @@ fn a_return_ending_off_the_bar_is_not_accepted_at_high_noise() {
 /// the pointing movement was missed and its second part accepted on its own before.
 #[test]
 fn a_slow_movement_closed_without_a_rest_is_continued() {
-    let settings = ScenarioSettings::class(ScenarioClass::Mixed);
-    let seg = SegmenterSettings::default();
-    let mut pointing = 0;
-    for seed in [3_000_197, 3_000_205] {
-        let s = &sessions(&settings, seed..seed + 1)[0];
-        let (d, _) = segment::detect(&seg, target(), s).expect("segmenter");
-        let score = match_session(&s.labels, &d);
-        for (l, (outcome, _)) in s.labels.iter().zip(&score.outcomes) {
-            if l.kind != LabelKind::Pointing || l.ambiguous {
-                continue;
-            }
-            pointing += 1;
-            assert_eq!(
-                *outcome,
-                rioc::recording::scenario::Outcome::Pointing,
-                "seed {}: pointing movement {:.2}-{:.2} s ({:.2} s, peak {:.2} rad/s) not found",
-                s.seed,
-                l.start,
-                l.end,
-                l.end - l.start,
-                l.peak_speed
-            );
-        }
+    for (s, d, score) in every_pointing_movement_found(&[3_000_197, 3_000_205], 8) {
         let false_accepted = score.unmatched.iter().filter(|&&i| d[i].pointing).count();
         assert_eq!(
             false_accepted, 0,
@@ -754,10 +785,6 @@ fn a_slow_movement_closed_without_a_rest_is_continued() {
             s.seed
         );
     }
-    assert!(
-        pointing >= 8,
-        "only {pointing} pointing movements in the 2 sessions"
-    );
 }
 
 /// A pointing movement and its return with a pause of 150-210 ms between them, detected as
@@ -767,30 +794,5 @@ fn a_slow_movement_closed_without_a_rest_is_continued() {
 /// return before.
 #[test]
 fn a_pointing_movement_and_a_return_ending_near_the_bar_are_split_at_the_pause() {
-    let settings = ScenarioSettings::class(ScenarioClass::Mixed);
-    let seg = SegmenterSettings::default();
-    let mut pointing = 0;
-    for seed in [2_000_056, 5_000_050, 5_000_069] {
-        let s = &sessions(&settings, seed..seed + 1)[0];
-        let (d, _) = segment::detect(&seg, target(), s).expect("segmenter");
-        let score = match_session(&s.labels, &d);
-        for (l, (outcome, _)) in s.labels.iter().zip(&score.outcomes) {
-            if l.kind != LabelKind::Pointing || l.ambiguous {
-                continue;
-            }
-            pointing += 1;
-            assert_eq!(
-                *outcome,
-                rioc::recording::scenario::Outcome::Pointing,
-                "seed {}: pointing movement {:.2}-{:.2} s not found",
-                s.seed,
-                l.start,
-                l.end
-            );
-        }
-    }
-    assert!(
-        pointing >= 12,
-        "only {pointing} pointing movements in the 3 sessions"
-    );
+    every_pointing_movement_found(&[2_000_056, 5_000_050, 5_000_069], 12);
 }
