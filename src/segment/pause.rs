@@ -6,11 +6,17 @@ use super::close::Motion;
 use super::refine::mean;
 use super::refine::FinalRest;
 use super::segmenter::Segmenter;
-use super::verdict::{pointing_test, posture_test};
+use super::speed::line_fit;
+use super::verdict::{pointing_test, posture_test, CAP_MARGIN_SIGMAS};
 
 /// A pause must be told from motion at this fraction of the movement's peak speed: with
 /// more noise (or a slower movement) the centred window cannot see a pause.
 const PAUSE_RESOLUTION: f64 = 0.2;
+
+/// Half the length of the window (s) whose mean posture is the pause of a return and the
+/// next pointing movement when the speed cannot resolve it: half the shortest pause the
+/// segmenter must separate (150 ms).
+const EXCURSION_HALF: f64 = 0.075;
 
 /// Where a detected movement splits at a pause.
 #[derive(Debug, Clone, Copy)]
@@ -38,8 +44,10 @@ impl Segmenter {
     /// run of samples strictly inside the movement that are still on the centred window
     /// (every joint's slope within `still_sigmas`, speed below `offset_speed`, and that test
     /// resolves [`PAUSE_RESOLUTION`] of the peak speed), on the bar (or off it), more than
-    /// `onset_sigmas` from both the rest before and the final rest. `None` when there is no
-    /// such pause.
+    /// `onset_sigmas` from both the rest before and the final rest. When no sample passes
+    /// and the movement starts and ends on the bar, the pause is where it stopped or turned
+    /// back farthest from the bar ([`Self::turn_off_bar`]): at more noise the speed cannot
+    /// resolve a short pause, the position can. `None` when there is no such pause.
     pub(super) fn pause_split(
         &self,
         m: &Motion,
@@ -94,7 +102,14 @@ impl Segmenter {
                 _ => {}
             }
         }
-        let (a, b) = best?;
+        // A return and the next pointing movement whose pause the speed cannot resolve
+        // (more noise, a slower return): the arm stopped (or turned back) where it went
+        // farthest from the bar.
+        let (a, b) = match best {
+            Some(run) => run,
+            None if !on_bar => self.turn_off_bar(m.detect.max(on) + 1, off - 1, sigma)?,
+            None => return None,
+        };
         let pause = self.postures(a, b);
         let at = mean(&pause);
         if !placed(at, pause.len()) {
@@ -125,5 +140,52 @@ impl Segmenter {
             next,
             on: second,
         })
+    }
+
+    /// Where a movement starting and ending on the bar stopped or turned back off the bar:
+    /// the samples `a..=b` within [`EXCURSION_HALF`] of one sample of `from..=to` (global
+    /// indices) whose mean posture puts the fingertip farthest from the bar, when that
+    /// window's line has every joint's slope within `still_sigmas` (a single movement that
+    /// bulges away from the bar is still moving there) and its mean is off the bar by more
+    /// than `bar_tolerance` plus [`CAP_MARGIN_SIGMAS`] of its fingertip noise.
+    fn turn_off_bar(&self, from: usize, to: usize, sigma: [f64; 2]) -> Option<(usize, usize)> {
+        let (a, b) = self.farthest_from_bar(from, to)?;
+        let line = line_fit(
+            &self.buf,
+            a - self.base,
+            b - self.base,
+            self.buf[a - self.base].t,
+        );
+        let c = posture_test(
+            &self.target,
+            mean(&self.postures(a, b)),
+            b - a + 1,
+            sigma,
+            &self.tolerance(),
+        );
+        let off_bar = c.miss - CAP_MARGIN_SIGMAS * c.sigma_x > self.settings.bar_tolerance;
+        (off_bar && line.slope_sigmas(sigma) < self.settings.still_sigmas).then_some((a, b))
+    }
+
+    /// The samples `a..=b` within [`EXCURSION_HALF`] of one sample of `from..=to` (global
+    /// indices) whose mean posture puts the fingertip farthest from the bar.
+    fn farthest_from_bar(&self, from: usize, to: usize) -> Option<(usize, usize)> {
+        let t = |g: usize| self.buf[g - self.base].t;
+        let mut best: Option<(f64, usize, usize)> = None;
+        let (mut a, mut b) = (from, from);
+        for g in from..=to {
+            while t(g) - t(a) > EXCURSION_HALF {
+                a += 1;
+            }
+            while b < to && t(b + 1) - t(g) <= EXCURSION_HALF {
+                b += 1;
+            }
+            let at = mean(&self.postures(a, b));
+            let miss = (self.target.fingertip_x(at) - self.target.bar_x).abs();
+            if best.is_none_or(|(most, ..)| miss > most) {
+                best = Some((miss, a, b));
+            }
+        }
+        best.map(|(_, a, b)| (a, b))
     }
 }

@@ -8,6 +8,8 @@
 // Each integration test compiles this module separately and uses only part of it.
 #![allow(dead_code)]
 
+pub mod scenario;
+
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::{Command, Stdio};

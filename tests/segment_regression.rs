@@ -1,0 +1,394 @@
+//! The segmenter on the scenario corpus: one regression test per scenario class, the
+//! drifting rest, a small `rioc bench segment` run, and the bench sessions each rule of
+//! `src/segment` was made for.
+//!
+//! Classes the segmenter of today fails are ignored with "issue 7 open: ..."; run them with
+//! `cargo test --test segment_regression -- --ignored`.
+
+mod common;
+
+use common::scenario::{generator, sessions, target};
+use rioc::bench::segment::{self, SegmentBenchArgs};
+use rioc::recording::scenario::score::abs_percentiles;
+use rioc::recording::scenario::{
+    match_session, Detection, Label, LabelKind, Outcome, ScenarioClass, ScenarioSettings,
+    SensorModel, Session, SessionScore, Tally,
+};
+use rioc::segment::SegmenterSettings;
+
+/// Feeds `count` sessions of a class through the default segmenter and checks the
+/// targets of `rioc bench segment` on them.
+fn regression(class: ScenarioClass, count: u64) {
+    let settings = ScenarioSettings::class(class);
+    let seg = SegmenterSettings::default();
+    let mut t = Tally::default();
+    for s in sessions(&settings, 1..1 + count) {
+        let (d, dropped) = segment::detect(&seg, target(), &s).expect("segmenter");
+        assert_eq!(dropped, 0, "{class:?}: samples dropped");
+        t.add(&s.labels, &d, &match_session(&s.labels, &d));
+    }
+    let ctx = format!(
+        "{class:?}: confusion {:?}, false {} / {}",
+        t.confusion, t.false_pointing, t.false_rejected
+    );
+    assert!(
+        t.recall().is_some_and(|r| r >= 0.99),
+        "recall {:?}; {ctx}",
+        t.recall()
+    );
+    assert!(
+        t.precision().is_some_and(|p| p >= 0.99),
+        "precision {:?}; {ctx}",
+        t.precision()
+    );
+    assert_eq!(t.confusion[1][0], 0, "returns accepted; {ctx}");
+    assert_eq!(t.false_pointing, 0, "{ctx}");
+    for (what, v) in [("onset", &t.onset_error_s), ("offset", &t.offset_error_s)] {
+        let median = abs_percentiles(v).map(|p| p[0]).unwrap_or(f64::INFINITY);
+        assert!(median <= 0.030, "median {what} error {median} s; {ctx}");
+    }
+}
+
+macro_rules! class_tests {
+    ($($(#[$attr:meta])* $name:ident => $class:ident;)*) => {$(
+        $(#[$attr])*
+        #[test]
+        fn $name() {
+            regression(ScenarioClass::$class, 3);
+        }
+    )*};
+}
+
+class_tests! {
+    class_baseline => Baseline;
+    #[ignore = "issue 7 open: median onset error 48 ms > 30 ms on 3 sessions (recall 1.00)"]
+    class_small_movements => SmallMovements;
+    class_large_movements => LargeMovements;
+    #[ignore = "issue 7 open: two of 17 pointing movements rejected (recall 0.88): slow DOC movements whose continued chain ends before the slow end (60 sessions of the class: recall 0.983, precision 0.983)"]
+    class_slow_movements => SlowMovements;
+    class_fast_movements => FastMovements;
+    #[ignore = "issue 7 open: median onset error 41 ms > 30 ms on 3 sessions (recall 1.00)"]
+    class_starts_near_the_bar => StartsNearTheBar;
+    #[ignore = "issue 7 open: median onset error 71 ms > 30 ms on 3 sessions"]
+    class_returns_near_the_bar => ReturnsNearTheBar;
+    class_short_pauses => ShortPauses;
+    #[ignore = "issue 7 open: median offset error 47 ms > 30 ms on 3 sessions (30 Hz)"]
+    class_low_rate => LowRate;
+    class_high_rate => HighRate;
+    #[ignore = "issue 7 open: median offset error 62 ms > 30 ms on 3 sessions"]
+    class_velocities => Velocities;
+    class_drift_and_long_rests => DriftAndLongRests;
+    #[ignore = "issue 7 open: median onset error 30.6 ms > 30 ms on 3 sessions"]
+    class_other_arm => OtherArm;
+    class_minimum_jerk => MinimumJerk;
+    class_joint_order => JointOrder;
+    class_other_movements => OtherMovements;
+}
+
+/// Issue 7: no detection in 10 min of rest with 1 deg noise and 2 deg/min drift (100 Hz).
+#[test]
+fn ten_minutes_of_drifting_noisy_rest_give_no_detection() {
+    let g = generator(&ScenarioSettings::default());
+    let s = g
+        .rest_session(11, 600.0, SensorModel::plain(100.0, 1.0, false), 2.0)
+        .expect("rest");
+    assert!(s.labels.is_empty());
+    let (d, _) = segment::detect(&SegmenterSettings::default(), target(), &s).expect("run");
+    assert!(
+        d.is_empty(),
+        "{} detections: {:?}",
+        d.len(),
+        &d[..d.len().min(5)]
+    );
+}
+
+#[test]
+fn a_small_bench_run_gives_the_table_and_names_its_targets() {
+    let json = std::env::temp_dir().join(format!("rioc_segment_bench_{}.json", std::process::id()));
+    let args = SegmentBenchArgs {
+        config: Some(common::repo_path("config/arm.yaml")),
+        sessions: 4,
+        seed: 2,
+        class: ScenarioClass::Mixed,
+        rest_hours: 0.05,
+        segmenter_params: Some(common::repo_path("config/node.yaml")),
+        json: Some(json.clone()),
+        dump: None,
+    };
+    let b = segment::bench(&args).expect("bench");
+    assert_eq!(b.all.tally.sessions, 4);
+    assert_eq!(
+        b.segmenter,
+        SegmenterSettings::default(),
+        "config/node.yaml = defaults"
+    );
+    let by_noise: usize = b.by_noise.iter().map(|s| s.tally.sessions).sum();
+    assert_eq!(by_noise, 4);
+    assert!((b.rest.hours - 0.05).abs() < 1e-3, "{}", b.rest.hours);
+    // Under 3 hours of rest the false-detection target is not measured: neither met nor
+    // missed, and said so.
+    let rest = b
+        .targets
+        .iter()
+        .find(|t| t.name.contains("per hour"))
+        .expect("rest target");
+    assert!(!rest.measured && !rest.met, "{rest:?}");
+    assert!(b
+        .targets
+        .iter()
+        .all(|t| t.measured || t.name.contains("per hour")));
+    let text = segment::table(&b);
+    assert!(text.contains("not measured"), "{text}");
+    for t in &b.targets {
+        assert!(text.contains(&t.name), "{text}");
+    }
+    assert!(segment::run(&args).is_ok());
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).expect("json")).expect("valid");
+    assert_eq!(written["sessions"], 4);
+    assert!(written["all"]["tally"]["confusion"].is_array());
+    let _ = std::fs::remove_file(json);
+    // A bad parameter file is named.
+    let bad = std::env::temp_dir().join(format!("rioc_segment_bad_{}.yaml", std::process::id()));
+    std::fs::write(&bad, "segmenter:\n  onset_speeed: 1\n").expect("write");
+    let e = segment::read_segmenter_params(&bad).expect_err("unknown field");
+    assert!(format!("{e:#}").contains("onset_speeed"), "{e:#}");
+    let _ = std::fs::remove_file(bad);
+}
+
+/// A slow DOC movement that nearly stops on its way is closed early (its first part does not
+/// end on the bar); the part after continues it: the segmenter emits it again as one movement
+/// from the first part's onset (a chain, when it nearly stops twice), and the last of the
+/// chain is the labelled pointing movement. At least 90 % of those are accepted: the rest end
+/// their chain before the slow end of the movement (the pointing test then fails by a few
+/// mm; see the closing note of issue 7). Slow movements (2-3 s) of the corpus, seeded.
+#[test]
+fn a_movement_that_nearly_stops_is_continued_as_one() {
+    let settings = ScenarioSettings::class(ScenarioClass::SlowMovements);
+    let seg = SegmenterSettings::default();
+    let (mut continued, mut accepted) = (0, 0);
+    let mut rejected = Vec::new();
+    for s in sessions(&settings, 1..25) {
+        let (d, _) = segment::detect(&seg, target(), &s).expect("segmenter");
+        let score = match_session(&s.labels, &d);
+        for k in 1..d.len() {
+            // The last of a chain of continuations: earlier ones are emitted again by it.
+            let last = d.get(k + 1).is_none_or(|n| n.start != d[k].start);
+            if d[k].start == d[k - 1].start && !d[k - 1].pointing && last {
+                continued += 1;
+                let label = score.outcomes.iter().position(|o| o.1 == Some(k));
+                let Some(l) = label else {
+                    panic!(
+                        "seed {}: continued detection {:?} matches no label",
+                        s.seed, d[k]
+                    );
+                };
+                assert_eq!(s.labels[l].kind, LabelKind::Pointing, "seed {}", s.seed);
+                if d[k].pointing {
+                    accepted += 1;
+                } else {
+                    rejected.push((s.seed, d[k]));
+                }
+            }
+        }
+    }
+    eprintln!("{accepted} of {continued} continued movements accepted; rejected: {rejected:?}");
+    assert!(
+        continued >= 3,
+        "only {continued} continued movements in 24 sessions"
+    );
+    assert!(
+        accepted as f64 >= 0.9 * continued as f64,
+        "{accepted} of {continued} continued movements accepted; rejected: {rejected:?}"
+    );
+}
+
+/// A movement from the bar (a return) is never continued, however short the pause after
+/// it: in the full mix, no detection that starts where the previous one started (a
+/// continuation) has a labelled return as that previous one. Seeded; the sessions hold
+/// returns followed within 0.2 s by the next detection.
+#[test]
+fn a_return_is_never_continued() {
+    let settings = ScenarioSettings::class(ScenarioClass::Mixed);
+    let seg = SegmenterSettings::default();
+    let mut close_after_return = 0;
+    // 2000178 is session 175 of `rioc bench segment --seed 2`: a return ending 1.8 cm short
+    // of the bar whose next movement's onset was placed at its offset.
+    let mut all = sessions(&settings, 1..41);
+    all.extend(sessions(&settings, 2_000_178..2_000_179));
+    for s in all {
+        let (d, _) = segment::detect(&seg, target(), &s).expect("segmenter");
+        for k in 1..d.len() {
+            let first = &d[k - 1];
+            let overlap = |l: &Label| (first.end.min(l.end) - first.start.max(l.start)).max(0.0);
+            let most = s
+                .labels
+                .iter()
+                .max_by(|a, b| overlap(a).total_cmp(&overlap(b)))
+                .expect("labels");
+            if most.kind != LabelKind::Return || overlap(most) == 0.0 {
+                continue;
+            }
+            if d[k].start < first.end + 0.2 {
+                close_after_return += 1;
+            }
+            assert!(
+                d[k].start != first.start,
+                "seed {}: a return continued: {first:?} then {:?}",
+                s.seed,
+                d[k]
+            );
+        }
+    }
+    assert!(
+        close_after_return >= 1,
+        "no return closely followed in 40 sessions"
+    );
+}
+
+/// Sessions of `rioc bench segment` by their seed as `--dump` prints it (the mixed class;
+/// session k of `--seed S` has seed S x 1000003 + k), through the default segmenter: each
+/// with its detections and their match to the labels.
+fn bench_sessions(seeds: &[u64]) -> Vec<(Session, Vec<Detection>, SessionScore)> {
+    let g = generator(&ScenarioSettings::class(ScenarioClass::Mixed));
+    let seg = SegmenterSettings::default();
+    seeds
+        .iter()
+        .map(|&seed| {
+            let s = g
+                .session(seed)
+                .unwrap_or_else(|e| panic!("session {seed}: {e}"));
+            let (d, _) = segment::detect(&seg, target(), &s).expect("segmenter");
+            let score = match_session(&s.labels, &d);
+            (s, d, score)
+        })
+        .collect()
+}
+
+/// The labels of `kind` that are scored (not ambiguous), each with its outcome.
+fn scored<'a>(s: &'a Session, score: &SessionScore, kind: LabelKind) -> Vec<(&'a Label, Outcome)> {
+    s.labels
+        .iter()
+        .zip(&score.outcomes)
+        .filter(|(l, _)| l.kind == kind && !l.ambiguous)
+        .map(|(l, (outcome, _))| (l, *outcome))
+        .collect()
+}
+
+/// Asserts that every scored pointing movement of the bench `seeds` is found and accepted,
+/// and that there are at least `at_least` of them; the sessions, for further checks.
+fn every_pointing_movement_found(
+    seeds: &[u64],
+    at_least: usize,
+) -> Vec<(Session, Vec<Detection>, SessionScore)> {
+    let runs = bench_sessions(seeds);
+    let mut pointing = 0;
+    for (s, _, score) in &runs {
+        for (l, outcome) in scored(s, score, LabelKind::Pointing) {
+            pointing += 1;
+            assert_eq!(
+                outcome,
+                Outcome::Pointing,
+                "seed {}: pointing movement {:.2}-{:.2} s ({:.2} s, peak {:.2} rad/s) not found",
+                s.seed,
+                l.start,
+                l.end,
+                l.end - l.start,
+                l.peak_speed
+            );
+        }
+    }
+    assert!(
+        pointing >= at_least,
+        "only {pointing} pointing movements in the {} sessions",
+        seeds.len()
+    );
+    runs
+}
+
+/// No return ending 1.5 cm or more from the bar is accepted, on three sessions of `rioc
+/// bench segment` that accepted one before (at 1 deg noise): 1000062 and 3000140, a slow
+/// return closed on its way whose final rest is 1-3 samples: 4 sigma_x was beyond the cap,
+/// and the cap alone let it pass; 2000161 (50 Hz), a return and the next pointing movement
+/// with a 176 ms pause the noise hides from the speed, detected as one movement from the
+/// bar to the bar: it is split where the arm stopped farthest from the bar (5.4 cm).
+#[test]
+fn a_return_ending_off_the_bar_is_not_accepted_at_high_noise() {
+    let mut returns = 0;
+    for (s, _, score) in bench_sessions(&[1_000_062, 2_000_161, 3_000_140]) {
+        for (l, outcome) in scored(&s, &score, LabelKind::Return) {
+            if l.end_offset_m.abs() < 0.015 {
+                continue;
+            }
+            returns += 1;
+            assert_ne!(
+                outcome,
+                Outcome::Pointing,
+                "seed {}: return {:.2}-{:.2} s ending {:.3} m from the bar accepted",
+                s.seed,
+                l.start,
+                l.end,
+                l.end_offset_m
+            );
+        }
+    }
+    assert!(returns >= 12, "only {returns} returns in the 3 sessions");
+}
+
+/// A slow movement that nearly stops on its way and was closed there with a final rest of
+/// its offset sample alone (it never came to rest) is continued by the rest of it when that
+/// starts within 0.4 s, even if the gap is too short to measure a drift: the bench sessions
+/// 3000197 (500 Hz, 0.1 deg, 110 ms gap) and 3000205 (30 Hz, 0.3 deg, 167 ms gap), where
+/// the pointing movement was missed and its second part accepted on its own before.
+#[test]
+fn a_slow_movement_closed_without_a_rest_is_continued() {
+    for (s, d, score) in every_pointing_movement_found(&[3_000_197, 3_000_205], 8) {
+        let false_accepted = score.unmatched.iter().filter(|&&i| d[i].pointing).count();
+        assert_eq!(
+            false_accepted, 0,
+            "seed {}: a detection accepted that is no pointing movement",
+            s.seed
+        );
+    }
+}
+
+/// A pointing movement and its return with a pause of 150-210 ms between them, detected as
+/// one movement, are split at the pause when the return ends off the bar by less than
+/// `bar_tolerance` but farther than the noise allows (1.3-1.5 cm, 0.05-0.1 deg): the bench
+/// sessions 2000056, 5000050 and 5000069, where the pointing movement was rejected with its
+/// return before.
+#[test]
+fn a_pointing_movement_and_a_return_ending_near_the_bar_are_split_at_the_pause() {
+    every_pointing_movement_found(&[2_000_056, 5_000_050, 5_000_069], 12);
+}
+
+/// The split at the posture farthest from the bar needs the arm to be still there: a single
+/// movement from the bar whose fingertip bulges away from it on its way is not cut at the
+/// bulge. Bench session 6000132 (250 Hz, 0.1 deg): a joint-space return from the bar to
+/// 1.2 cm from it passes 4.9 cm from the bar at full speed; no detection may end inside
+/// the middle half of any of its movements.
+#[test]
+fn a_movement_bulging_off_the_bar_is_not_split_at_the_bulge() {
+    let runs = bench_sessions(&[6_000_132]);
+    let (s, d, _) = &runs[0];
+    let bulging = s
+        .labels
+        .iter()
+        .filter(|l| l.kind == LabelKind::Return && (l.start - 50.946).abs() < 0.01)
+        .count();
+    assert_eq!(bulging, 1, "the bulging return of session 6000132 changed");
+    for l in &s.labels {
+        let quarter = (l.end - l.start) / 4.0;
+        for x in d {
+            assert!(
+                x.end <= l.start + quarter || x.end >= l.end - quarter,
+                "detection {:.3}-{:.3} ends inside {:?} {:.3}-{:.3}",
+                x.start,
+                x.end,
+                l.kind,
+                l.start,
+                l.end
+            );
+        }
+    }
+}
