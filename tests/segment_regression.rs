@@ -392,3 +392,13 @@ fn a_movement_bulging_off_the_bar_is_not_split_at_the_bulge() {
         }
     }
 }
+
+/// A pointing movement and its return detected as one, whose onset refined over both skips
+/// the small first movement and lands after the pause, are still split at the pause: the
+/// pause is searched from the detection, not from the refined onset. Bench sessions 8000035
+/// (30 Hz, 0.3 deg, 2.8 deg), 8000095 (30 Hz, 0.1 deg, 4.6 deg) and 9000079 (200 Hz,
+/// 0.05 deg, 9.2 deg), where the pointing movement was not detected at all before.
+#[test]
+fn a_small_pointing_movement_skipped_by_the_onset_is_split_from_its_return() {
+    every_pointing_movement_found(&[8_000_035, 8_000_095, 9_000_079], 12);
+}

@@ -84,7 +84,7 @@ impl Segmenter {
         if off <= on {
             off = still.max(on + 1).min(until);
         }
-        match self.pause_split(&m, on, off, until, end_rest) {
+        match self.pause_split(&m, off, until, end_rest) {
             Some(p) => {
                 self.conclude(m, p.first_on, p.off, p.last, p.settled, out);
                 self.conclude(p.next, p.on, off, until, settled, out);

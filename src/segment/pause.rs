@@ -51,7 +51,6 @@ impl Segmenter {
     pub(super) fn pause_split(
         &self,
         m: &Motion,
-        on: usize,
         off: usize,
         until: usize,
         end_rest: [f64; 2],
@@ -88,9 +87,9 @@ impl Segmenter {
                 && s.fit.level_sigmas(end_rest, final_rest.len(), sigma) > st.onset_sigmas
         };
         let (mut best, mut run): (Option<(usize, usize)>, Option<usize>) = (None, None);
-        // From the detection on: the onset refined over both movements may skip a small
-        // first one.
-        for g in m.detect.max(on) + 1..off {
+        // From the detection on, not from the refined onset: refined over both movements, it
+        // may skip a small first one and land after the pause (bench session 9000079).
+        for g in m.detect + 1..off {
             match (paused(g), run) {
                 (true, None) => run = Some(g),
                 (false, Some(a)) => {
@@ -107,7 +106,7 @@ impl Segmenter {
         // farthest from the bar.
         let (a, b) = match best {
             Some(run) => run,
-            None if !on_bar => self.turn_off_bar(m.detect.max(on) + 1, off - 1, sigma)?,
+            None if !on_bar => self.turn_off_bar(m.detect + 1, off - 1, sigma)?,
             None => return None,
         };
         let pause = self.postures(a, b);
