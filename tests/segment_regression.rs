@@ -309,13 +309,14 @@ fn every_pointing_movement_found(
 /// No return ending 1.5 cm or more from the bar is accepted, on three sessions of `rioc
 /// bench segment` that accepted one before (at 1 deg noise): 1000062 and 3000140, a slow
 /// return closed on its way whose final rest is 1-3 samples: 4 sigma_x was beyond the cap,
-/// and the cap alone let it pass; 2000161 (50 Hz), a return and the next pointing movement
-/// with a 176 ms pause the noise hides from the speed, detected as one movement from the
-/// bar to the bar: it is split where the arm stopped farthest from the bar (5.4 cm).
+/// and the cap alone let it pass; 2000161 and 12000131 (50 Hz), a return and the next
+/// pointing movement with a 176 / 192 ms pause the noise hides from the speed, detected as
+/// one movement from the bar to the bar: it is split where the arm was still off the bar
+/// (5.4 / 11.8 cm; in 12000131 the pointing movement first swings farther out, fast).
 #[test]
 fn a_return_ending_off_the_bar_is_not_accepted_at_high_noise() {
     let mut returns = 0;
-    for (s, _, score) in bench_sessions(&[1_000_062, 2_000_161, 3_000_140]) {
+    for (s, _, score) in bench_sessions(&[1_000_062, 2_000_161, 3_000_140, 12_000_131]) {
         for (l, outcome) in scored(&s, &score, LabelKind::Return) {
             if l.end_offset_m.abs() < 0.015 {
                 continue;
@@ -332,7 +333,7 @@ fn a_return_ending_off_the_bar_is_not_accepted_at_high_noise() {
             );
         }
     }
-    assert!(returns >= 12, "only {returns} returns in the 3 sessions");
+    assert!(returns >= 16, "only {returns} returns in the 4 sessions");
 }
 
 /// A slow movement that nearly stops on its way and was closed there with a final rest of
@@ -362,7 +363,7 @@ fn a_pointing_movement_and_a_return_ending_near_the_bar_are_split_at_the_pause()
     every_pointing_movement_found(&[2_000_056, 5_000_050, 5_000_069], 12);
 }
 
-/// The split at the posture farthest from the bar needs the arm to be still there: a single
+/// The split of a movement from the bar to the bar off the bar needs the arm to be still there: a single
 /// movement from the bar whose fingertip bulges away from it on its way is not cut at the
 /// bulge. Bench session 6000132 (250 Hz, 0.1 deg): a joint-space return from the bar to
 /// 1.2 cm from it passes 4.9 cm from the bar at full speed; no detection may end inside

@@ -45,9 +45,9 @@ impl Segmenter {
     /// (every joint's slope within `still_sigmas`, speed below `offset_speed`, and that test
     /// resolves [`PAUSE_RESOLUTION`] of the peak speed), on the bar (or off it), more than
     /// `onset_sigmas` from both the rest before and the final rest. When no sample passes
-    /// and the movement starts and ends on the bar, the pause is where it stopped or turned
-    /// back farthest from the bar ([`Self::turn_off_bar`]): at more noise the speed cannot
-    /// resolve a short pause, the position can. `None` when there is no such pause.
+    /// and the movement starts and ends on the bar, the pause is where it was still off the
+    /// bar ([`Self::turn_off_bar`]): at more noise the speed cannot resolve a short pause, a
+    /// line through 150 ms of positions can. `None` when there is no such pause.
     pub(super) fn pause_split(
         &self,
         m: &Motion,
@@ -102,8 +102,7 @@ impl Segmenter {
             }
         }
         // A return and the next pointing movement whose pause the speed cannot resolve
-        // (more noise, a slower return): the arm stopped (or turned back) where it went
-        // farthest from the bar.
+        // (more noise, a slower return): the arm stopped (or turned back) off the bar.
         let (a, b) = match best {
             Some(run) => run,
             None if !on_bar => self.turn_off_bar(m.detect + 1, off - 1, sigma)?,
@@ -142,34 +141,15 @@ impl Segmenter {
     }
 
     /// Where a movement starting and ending on the bar stopped or turned back off the bar:
-    /// the samples `a..=b` within [`EXCURSION_HALF`] of one sample of `from..=to` (global
-    /// indices) whose mean posture puts the fingertip farthest from the bar, when that
-    /// window's line has every joint's slope within `still_sigmas` (a single movement that
-    /// bulges away from the bar is still moving there) and its mean is off the bar by more
-    /// than `bar_tolerance` plus [`CAP_MARGIN_SIGMAS`] of its fingertip noise.
+    /// of the windows of samples `a..=b` within [`EXCURSION_HALF`] of one sample of
+    /// `from..=to` (global indices) whose mean posture is off the bar by more than
+    /// `bar_tolerance` plus [`CAP_MARGIN_SIGMAS`] of its fingertip noise, the one whose line
+    /// has the smallest largest joint slope (in standard deviations), when that is within
+    /// `still_sigmas`: a single movement that bulges away from the bar is still moving
+    /// there.
     fn turn_off_bar(&self, from: usize, to: usize, sigma: [f64; 2]) -> Option<(usize, usize)> {
-        let (a, b) = self.farthest_from_bar(from, to)?;
-        let line = line_fit(
-            &self.buf,
-            a - self.base,
-            b - self.base,
-            self.buf[a - self.base].t,
-        );
-        let c = posture_test(
-            &self.target,
-            mean(&self.postures(a, b)),
-            b - a + 1,
-            sigma,
-            &self.tolerance(),
-        );
-        let off_bar = c.miss - CAP_MARGIN_SIGMAS * c.sigma_x > self.settings.bar_tolerance;
-        (off_bar && line.slope_sigmas(sigma) < self.settings.still_sigmas).then_some((a, b))
-    }
-
-    /// The samples `a..=b` within [`EXCURSION_HALF`] of one sample of `from..=to` (global
-    /// indices) whose mean posture puts the fingertip farthest from the bar.
-    fn farthest_from_bar(&self, from: usize, to: usize) -> Option<(usize, usize)> {
         let t = |g: usize| self.buf[g - self.base].t;
+        let tol = self.tolerance();
         let mut best: Option<(f64, usize, usize)> = None;
         let (mut a, mut b) = (from, from);
         for g in from..=to {
@@ -180,11 +160,17 @@ impl Segmenter {
                 b += 1;
             }
             let at = mean(&self.postures(a, b));
-            let miss = (self.target.fingertip_x(at) - self.target.bar_x).abs();
-            if best.is_none_or(|(most, ..)| miss > most) {
-                best = Some((miss, a, b));
+            let c = posture_test(&self.target, at, b - a + 1, sigma, &tol);
+            if c.miss - CAP_MARGIN_SIGMAS * c.sigma_x <= tol.cap {
+                continue;
+            }
+            let line = line_fit(&self.buf, a - self.base, b - self.base, t(g));
+            let moving = line.slope_sigmas(sigma);
+            if best.is_none_or(|(least, ..)| moving < least) {
+                best = Some((moving, a, b));
             }
         }
-        best.map(|(_, a, b)| (a, b))
+        best.filter(|&(moving, ..)| moving < self.settings.still_sigmas)
+            .map(|(_, a, b)| (a, b))
     }
 }
