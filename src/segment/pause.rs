@@ -159,7 +159,7 @@ impl Segmenter {
             while b < to && t(b + 1) - t(g) <= EXCURSION_HALF {
                 b += 1;
             }
-            let at = mean(&self.postures(a, b));
+            let at = self.mean_posture(a, b);
             let c = posture_test(&self.target, at, b - a + 1, sigma, &tol);
             if c.miss - CAP_MARGIN_SIGMAS * c.sigma_x <= tol.cap {
                 continue;

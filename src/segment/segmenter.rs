@@ -167,6 +167,16 @@ impl Segmenter {
             .collect()
     }
 
+    /// Mean angles of the samples `from..=to` (global indices), without collecting them.
+    pub(super) fn mean_posture(&self, from: usize, to: usize) -> [f64; 2] {
+        let sum = self
+            .buf
+            .range(from - self.base..=to - self.base)
+            .fold([0.0; 2], |acc, s| [acc[0] + s.q[0], acc[1] + s.q[1]]);
+        let n = (to + 1 - from) as f64;
+        [sum[0] / n, sum[1] / n]
+    }
+
     /// Mean sampling interval so far (s), once two samples have been seen.
     pub(super) fn sampling_interval(&self) -> Option<f64> {
         self.dt.filter(|dt| dt.is_finite() && *dt > 0.0)
@@ -427,13 +437,7 @@ impl Segmenter {
         if third < 2 {
             return Creep::Rest;
         }
-        let mean = |a: usize| {
-            let sum = self
-                .buf
-                .range(a - self.base..a - self.base + third)
-                .fold([0.0; 2], |acc, s| [acc[0] + s.q[0], acc[1] + s.q[1]]);
-            [sum[0] / third as f64, sum[1] / third as f64]
-        };
+        let mean = |a: usize| self.mean_posture(a, a + third - 1);
         let (first, middle, last) = (mean(from), mean(from + third), mean(to + 1 - third));
         let sd = (2.0 / third as f64).sqrt();
         let z = |a: [f64; 2], b: [f64; 2]| {
