@@ -343,14 +343,41 @@ fn a_return_ending_off_the_bar_is_not_accepted_at_high_noise() {
 /// the pointing movement was missed and its second part accepted on its own before.
 #[test]
 fn a_slow_movement_closed_without_a_rest_is_continued() {
-    for (s, d, score) in every_pointing_movement_found(&[3_000_197, 3_000_205], 8) {
-        let false_accepted = score.unmatched.iter().filter(|&&i| d[i].pointing).count();
-        assert_eq!(
-            false_accepted, 0,
-            "seed {}: a detection accepted that is no pointing movement",
-            s.seed
-        );
+    nothing_else_accepted(&every_pointing_movement_found(&[3_000_197, 3_000_205], 8));
+}
+
+/// Asserts that no detection of `runs` is accepted that matches no pointing movement.
+fn nothing_else_accepted(runs: &[(Session, Vec<Detection>, SessionScore)]) {
+    for (s, d, score) in runs {
+        if let Some(&i) = score.unmatched.iter().find(|&&i| d[i].pointing) {
+            panic!(
+                "seed {}: detection {:.3}-{:.3} accepted, and it is no pointing movement",
+                s.seed, d[i].start, d[i].end
+            );
+        }
     }
+}
+
+/// A slow movement that comes to rest short of the bar on its way there (the slow DOC
+/// fingertip slides along the vertical bar, 0.3-1.5 cm short of it, at 0.01-0.02 rad/s)
+/// is not closed at that stop: the motion after it is the same movement. Bench sessions
+/// 7000054 (50 Hz, 0.2 deg), 10000046 (50 Hz, 0.2 deg), 11000066 (30 Hz, 0.3 deg) and
+/// 12000190 (30 Hz, 0.1 deg), where the pointing movement was cut at the stop and rejected
+/// before (its rest detected alone, or not at all).
+#[test]
+fn a_slow_movement_stopping_short_of_the_bar_is_one_movement() {
+    let runs = every_pointing_movement_found(&[7_000_054, 10_000_046, 11_000_066, 12_000_190], 20);
+    nothing_else_accepted(&runs);
+}
+
+/// A movement that starts with the fingertip already on the bar and ends on it is an
+/// adjustment on the bar (or the slow end of a pointing movement detected on its own), not
+/// a pointing movement. Bench sessions 7000072 (200 Hz, 0.1 deg), 10000197 (200 Hz,
+/// 0.2 deg) and 12000080 (50 Hz, 0.1 deg), where such a piece was accepted before.
+#[test]
+fn a_movement_starting_on_the_bar_is_not_accepted() {
+    let runs = every_pointing_movement_found(&[7_000_072, 10_000_197, 12_000_080], 15);
+    nothing_else_accepted(&runs);
 }
 
 /// A pointing movement and its return with a pause of 150-210 ms between them, detected as

@@ -19,9 +19,13 @@
 //! - duration test: `min_duration` and `max_duration` of the segmenter;
 //! - pointing test: [`pointing_test`] on the rest after (or on the fitted final posture,
 //!   with its own standard deviation), tolerance from the noise, floored and capped as in
-//!   the node.
+//!   the node;
+//! - start test: the start posture (the rest before, else the first sample) must not pass
+//!   the same test: a movement that starts with the fingertip already on the bar is an
+//!   adjustment on the bar, not a pointing movement.
 
 use crate::ioc::Observation;
+use crate::segment::verdict::posture_test;
 use crate::segment::{
     pointing_test, rest_noise_deg, JointInput, PointingTarget, PointingTolerance, RestPosture,
     Segmenter, SegmenterSettings, SettingsError,
@@ -256,6 +260,16 @@ pub fn examine(
                 "pointing test passed: fingertip {:.4} m from the bar (tolerance {:.4} m)",
                 c.miss, c.tolerance
             )),
+        }
+    }
+    // Start test: a movement that starts with the fingertip already on the bar.
+    let (start, start_samples) = rest_before
+        .as_ref()
+        .map_or((movement.q[0], 1), |r| (r.mean, r.samples));
+    let start_check = posture_test(&target, start, start_samples, test_noise, &tol);
+    if let Some(why) = start_check.start_failure(target.bar_x) {
+        if rejection.is_none() {
+            rejection = Some(why);
         }
     }
     Ok(Examined {
@@ -498,5 +512,47 @@ mod tests {
             .fold(0.0, f64::max);
         assert!(err < 4.0 * sigma / (rest.samples as f64).sqrt(), "{err}");
         assert!(e.rest_after_samples >= 30);
+    }
+
+    /// A movement from one posture with the fingertip on the bar to another (along the bar,
+    /// 0.8 s of joint-space minimum jerk between 0.5 s rests, 100 Hz, 0.1 deg noise) is an
+    /// adjustment on the bar: rejected by the start test, with the numbers.
+    #[test]
+    fn a_movement_starting_on_the_bar_is_rejected() {
+        let cfg = ArmConfig::default();
+        let target = target(&cfg);
+        // The elbow angle near `guess` that puts the fingertip on the bar.
+        let on_bar = |q1: f64, guess: f64| {
+            let (mut lo, mut hi) = (guess - 0.3, guess + 0.3);
+            let f = |q2: f64| target.fingertip_x([q1, q2]) - target.bar_x;
+            assert!(f(lo) * f(hi) < 0.0, "no elbow angle near {guess} for {q1}");
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                if f(lo) * f(mid) <= 0.0 {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            [q1, 0.5 * (lo + hi)]
+        };
+        let (a, b) = (on_bar(-0.82, 0.30), on_bar(-1.02, 0.85));
+        let mut obs = Observation {
+            t: Vec::new(),
+            q: Vec::new(),
+        };
+        for k in 0..180 {
+            let t = k as f64 / 100.0;
+            let s = ((t - 0.5) / 0.8).clamp(0.0, 1.0);
+            let h = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+            obs.t.push(t);
+            obs.q
+                .push([a[0] + h * (b[0] - a[0]), a[1] + h * (b[1] - a[1])]);
+        }
+        synth::add_noise(&mut obs.q, 0.1f64.to_radians(), 3).expect("noise");
+        let e = examine(&obs, target, &SegmenterSettings::default(), None).expect("one movement");
+        let why = e.rejection.unwrap_or_default();
+        assert!(why.starts_with("start test"), "{why}");
+        assert!(why.contains("already on the bar"), "{why}");
     }
 }

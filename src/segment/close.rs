@@ -155,8 +155,8 @@ impl Segmenter {
         let rest_q: Vec<[f64; 2]> = rest.iter().map(|r| r.1).collect();
         let tol = self.tolerance();
         let check = pointing_test(&self.target, &rest_q, sigma, &tol);
-        let from_bar =
-            posture_test(&self.target, m.rest_mean, m.rest_samples, sigma, &tol).passed();
+        let start = posture_test(&self.target, m.rest_mean, m.rest_samples, sigma, &tol);
+        let from_bar = start.passed();
         let failure = check.and_then(|c| c.failure(self.target.bar_x));
         let verdict = if rest_before < st.min_rest {
             Verdict::Rejected(format!(
@@ -174,6 +174,8 @@ impl Segmenter {
                 duration, st.min_duration
             ))
         } else if let Some(why) = failure.clone() {
+            Verdict::Rejected(why)
+        } else if let Some(why) = start.start_failure(self.target.bar_x) {
             Verdict::Rejected(why)
         } else {
             Verdict::Pointing

@@ -21,16 +21,22 @@
 //! - `pause`: a detection that is two movements with a brief pause between (a pointing
 //!   movement and its return, paused on the bar; a return and the next pointing movement,
 //!   paused off it) is split there.
+//! - `approach`: a movement that comes to rest short of the bar (less than
+//!   `bar_tolerance` from it, not having paused nearer it) on its way there is not closed
+//!   at that stop: a slow movement sliding along the bar goes on to it.
 //! - [`verdict`]: the pointing test: the final rest's mean fingertip x on the bar within
 //!   `pointing_factor` standard deviations (joint noise through the arm Jacobian), floored
 //!   at `pointing_floor` and capped by `bar_tolerance` less 2 sigma_x; [`pointing_test`] is
 //!   pure.
 //! - `close`: continuation of a movement that nearly stopped on its way, the checks in
-//!   order (rest before, duration floors and caps, pointing) and the emitted [`Segment`],
+//!   order (rest before, duration floors and caps, pointing, and the start test: a
+//!   movement that starts with the fingertip already on the bar is an adjustment on the
+//!   bar, not a pointing movement) and the emitted [`Segment`],
 //!   which carries the rests around the movement.
 //!
 //! The absolute speeds and durations of [`SegmenterSettings`] are only floors and caps.
 
+mod approach;
 mod boundary;
 mod close;
 mod input;

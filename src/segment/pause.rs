@@ -16,7 +16,7 @@ const PAUSE_RESOLUTION: f64 = 0.2;
 /// Half the length of the window (s) whose mean posture is the pause of a return and the
 /// next pointing movement when the speed cannot resolve it: half the shortest pause the
 /// segmenter must separate (150 ms).
-const EXCURSION_HALF: f64 = 0.075;
+pub(super) const EXCURSION_HALF: f64 = 0.075;
 
 /// Where a detected movement splits at a pause.
 #[derive(Debug, Clone, Copy)]

@@ -365,6 +365,9 @@ impl Segmenter {
                         // close (the final rest ends where that one begins).
                         match self.creep(since, g) {
                             Creep::SlowEnd { last_third } => m.still_since = Some(last_third),
+                            Creep::NextStarted if self.stopped_short(&m, since, g) => {
+                                m.still_since = None
+                            }
                             Creep::Rest | Creep::NextStarted => {
                                 self.close(m, g, out);
                                 return;
@@ -372,10 +375,11 @@ impl Segmenter {
                         }
                     }
                     (true, since) => m.still_since = Some(since.unwrap_or(g)),
-                    // The rest ends: close on it if it lasted `offset_hold`, else the
-                    // movement goes on.
+                    // The rest ends: close on it if it lasted `offset_hold` and did not
+                    // stop short of the bar on its way there, else the movement goes on.
                     (false, Some(since))
-                        if held(since, self.buf[j - 1].t) >= self.settings.offset_hold =>
+                        if held(since, self.buf[j - 1].t) >= self.settings.offset_hold
+                            && !self.stopped_short(&m, since, g - 1) =>
                     {
                         self.close(m, g - 1, out);
                         return;

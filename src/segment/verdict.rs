@@ -87,6 +87,21 @@ impl PointingCheck {
     }
 }
 
+impl PointingCheck {
+    /// For the check of a movement's rest before: why a movement that starts with the
+    /// fingertip already on the bar (this check passed) is no pointing movement, or `None`.
+    pub fn start_failure(&self, bar_x: f64) -> Option<String> {
+        self.passed().then(|| {
+            format!(
+                "start test: starts with the fingertip already on the bar, at x = {:.4} m, \
+                 {:.4} m from the bar at {:.4} m (tolerance {:.4} m): an adjustment on the \
+                 bar, not a pointing movement",
+                self.x_end, self.miss, bar_x, self.tolerance
+            )
+        })
+    }
+}
+
 /// Pointing test on the final rest `q_rest` (rad, at least one sample) with per-joint noise
 /// `noise` (rad): the mean posture's fingertip x against `target.bar_x`; `sigma_x` is
 /// `sqrt(sum_j (dx/dq_j sigma_j)^2 / n)`. `None` when `q_rest` is empty.

@@ -1,0 +1,70 @@
+//! The approach to the bar: whether a movement that comes to rest short of the bar has
+//! only paused on its way there (a slow slide along the bar, a corrective movement), so
+//! that the motion after the stop is the same movement and not the next one.
+
+use super::close::Motion;
+use super::pause::EXCURSION_HALF;
+use super::refine::mean;
+use super::segmenter::Segmenter;
+use super::speed::line_fit;
+use super::verdict::{posture_test, CAP_MARGIN_SIGMAS};
+
+impl Segmenter {
+    /// Whether the movement `m` stopped short of the bar in the still run `from..=to`
+    /// (global indices) and is still on its way there. All of:
+    /// - it did not start on the bar (a return leaves the bar: its stop is its end);
+    /// - the mean posture of the run's first half fails the pointing test by less than
+    ///   `bar_tolerance` (the run's end may hold the slow start of the next movement);
+    /// - it did not pause nearer the bar before the stop (a movement that reached the bar
+    ///   and then stopped away from it is a pointing movement and a return the speed did
+    ///   not separate).
+    pub(super) fn stopped_short(&self, m: &Motion, from: usize, to: usize) -> bool {
+        let Some(sigma) = self.sigma() else {
+            return false;
+        };
+        let tol = self.tolerance();
+        if posture_test(&self.target, m.rest_mean, m.rest_samples, sigma, &tol).passed() {
+            return false;
+        }
+        let run = self.postures(from, from + (to - from) / 2);
+        let stop = posture_test(&self.target, mean(&run), run.len(), sigma, &tol);
+        if stop.passed() || stop.miss >= tol.cap {
+            return false;
+        }
+        !self.paused_nearer(m.detect, from, stop.miss - stop.tolerance, sigma)
+    }
+
+    /// Whether the movement paused nearer the bar before `to` than `bound` (by more than
+    /// [`CAP_MARGIN_SIGMAS`] of the fingertip noise): some window of [`EXCURSION_HALF`]
+    /// either side of a sample of `from..to` (global indices) has its mean fingertip that
+    /// near and a line whose joint slopes are within `still_sigmas`. Passing the bar at speed
+    /// is no pause.
+    fn paused_nearer(&self, from: usize, to: usize, bound: f64, sigma: [f64; 2]) -> bool {
+        let t = |g: usize| self.buf[g - self.base].t;
+        let tol = self.tolerance();
+        let (mut a, mut b) = (from, from);
+        for g in from..to {
+            while t(g) - t(a) > EXCURSION_HALF {
+                a += 1;
+            }
+            while b + 1 < to && t(b + 1) - t(g) <= EXCURSION_HALF {
+                b += 1;
+            }
+            let c = posture_test(
+                &self.target,
+                self.mean_posture(a, b),
+                b - a + 1,
+                sigma,
+                &tol,
+            );
+            if c.miss + CAP_MARGIN_SIGMAS * c.sigma_x >= bound {
+                continue;
+            }
+            let line = line_fit(&self.buf, a - self.base, b - self.base, t(g));
+            if line.slope_sigmas(sigma) < self.settings.still_sigmas {
+                return true;
+            }
+        }
+        false
+    }
+}
