@@ -3,7 +3,6 @@
 //! that the motion after the stop is the same movement and not the next one.
 
 use super::close::Motion;
-use super::pause::EXCURSION_HALF;
 use super::refine::mean;
 use super::segmenter::Segmenter;
 use super::speed::line_fit;
@@ -35,21 +34,16 @@ impl Segmenter {
     }
 
     /// Whether the movement paused nearer the bar before `to` than `bound` (by more than
-    /// [`CAP_MARGIN_SIGMAS`] of the fingertip noise): some window of [`EXCURSION_HALF`]
-    /// either side of a sample of `from..to` (global indices) has its mean fingertip that
-    /// near and a line whose joint slopes are within `still_sigmas`. Passing the bar at speed
-    /// is no pause.
+    /// [`CAP_MARGIN_SIGMAS`] of the fingertip noise): some 150 ms window
+    /// ([`Segmenter::windows`]) around a sample of `from..to` (global indices) has its mean
+    /// fingertip that near and a line whose joint slopes are within `still_sigmas`. Passing
+    /// the bar at speed is no pause.
     fn paused_nearer(&self, from: usize, to: usize, bound: f64, sigma: [f64; 2]) -> bool {
-        let t = |g: usize| self.buf[g - self.base].t;
         let tol = self.tolerance();
-        let (mut a, mut b) = (from, from);
-        for g in from..to {
-            while t(g) - t(a) > EXCURSION_HALF {
-                a += 1;
-            }
-            while b + 1 < to && t(b + 1) - t(g) <= EXCURSION_HALF {
-                b += 1;
-            }
+        if to <= from {
+            return false;
+        }
+        for (g, a, b) in self.windows(from, to - 1) {
             let c = posture_test(
                 &self.target,
                 self.mean_posture(a, b),
@@ -60,7 +54,12 @@ impl Segmenter {
             if c.miss + CAP_MARGIN_SIGMAS * c.sigma_x >= bound {
                 continue;
             }
-            let line = line_fit(&self.buf, a - self.base, b - self.base, t(g));
+            let line = line_fit(
+                &self.buf,
+                a - self.base,
+                b - self.base,
+                self.buf[g - self.base].t,
+            );
             if line.slope_sigmas(sigma) < self.settings.still_sigmas {
                 return true;
             }

@@ -16,7 +16,7 @@ const PAUSE_RESOLUTION: f64 = 0.2;
 /// Half the length of the window (s) whose mean posture is the pause of a return and the
 /// next pointing movement when the speed cannot resolve it: half the shortest pause the
 /// segmenter must separate (150 ms).
-pub(super) const EXCURSION_HALF: f64 = 0.075;
+const EXCURSION_HALF: f64 = 0.075;
 
 /// Where a detected movement splits at a pause.
 #[derive(Debug, Clone, Copy)]
@@ -151,14 +151,7 @@ impl Segmenter {
         let t = |g: usize| self.buf[g - self.base].t;
         let tol = self.tolerance();
         let mut best: Option<(f64, usize, usize)> = None;
-        let (mut a, mut b) = (from, from);
-        for g in from..=to {
-            while t(g) - t(a) > EXCURSION_HALF {
-                a += 1;
-            }
-            while b < to && t(b + 1) - t(g) <= EXCURSION_HALF {
-                b += 1;
-            }
+        for (g, a, b) in self.windows(from, to) {
             let at = self.mean_posture(a, b);
             let c = posture_test(&self.target, at, b - a + 1, sigma, &tol);
             if c.miss - CAP_MARGIN_SIGMAS * c.sigma_x <= tol.cap {
@@ -172,5 +165,25 @@ impl Segmenter {
         }
         best.filter(|&(moving, ..)| moving < self.settings.still_sigmas)
             .map(|(_, a, b)| (a, b))
+    }
+
+    /// For every sample `g` of `from..=to` (global indices), the samples `a..=b` of
+    /// `from..=to` within [`EXCURSION_HALF`] of it: `(g, a, b)`.
+    pub(super) fn windows(
+        &self,
+        from: usize,
+        to: usize,
+    ) -> impl Iterator<Item = (usize, usize, usize)> + '_ {
+        let t = move |g: usize| self.buf[g - self.base].t;
+        let (mut a, mut b) = (from, from);
+        (from..=to).map(move |g| {
+            while t(g) - t(a) > EXCURSION_HALF {
+                a += 1;
+            }
+            while b < to && t(b + 1) - t(g) <= EXCURSION_HALF {
+                b += 1;
+            }
+            (g, a, b)
+        })
     }
 }
