@@ -155,11 +155,21 @@ struct Score {
     offset_err: Vec<f64>,
 }
 
+/// A movement to the bar whose fingertip starts nearer the bar than this (m) is not scored:
+/// the random joint-space starts put a few within millimetres of it (a movement along the
+/// bar). The corpus of `rioc bench segment` starts pointing movements at least 1 cm away.
+const START_OFF_BAR: f64 = 0.01;
+
 fn score(s: &Session, segs: &[Segment], sc: &mut Score) {
     let overlap = |m: &Move, g: &Segment| g.start < m.end && g.end > m.start;
     for m in &s.moves {
         let to_bar = (fingertip_x(m.to) - BAR_X).abs() < 1e-9;
         let hits: Vec<&Segment> = segs.iter().filter(|g| overlap(m, g)).collect();
+        if to_bar && (fingertip_x(m.from) - BAR_X).abs() < START_OFF_BAR {
+            // Starts (nearly) on the bar: a movement along it, not scored (the segmenter's
+            // start test rejects one starting within the tolerance of the bar).
+            continue;
+        }
         if to_bar {
             sc.pointing += 1;
             if let [g] = hits[..] {
@@ -182,10 +192,12 @@ fn score(s: &Session, segs: &[Segment], sc: &mut Score) {
     }
     for g in segs.iter().filter(|g| g.verdict == Verdict::Pointing) {
         // Movements ending within 1.5 cm of the bar (small returns) are ambiguous.
-        let real = s
-            .moves
-            .iter()
-            .any(|m| overlap(m, g) && (fingertip_x(m.to) - BAR_X).abs() < 0.015);
+        // So are movements along the bar.
+        let real = s.moves.iter().any(|m| {
+            overlap(m, g)
+                && ((fingertip_x(m.to) - BAR_X).abs() < 0.015
+                    || (fingertip_x(m.from) - BAR_X).abs() < START_OFF_BAR)
+        });
         if !real {
             sc.false_pointing += 1;
         }
