@@ -390,9 +390,9 @@ fn a_pointing_movement_and_a_return_ending_near_the_bar_are_split_at_the_pause()
     every_pointing_movement_found(&[2_000_056, 5_000_050, 5_000_069], 12);
 }
 
-/// The split of a movement from the bar to the bar off the bar needs the arm to be still there: a single
-/// movement from the bar whose fingertip bulges away from it on its way is not cut at the
-/// bulge. Bench session 6000132 (250 Hz, 0.1 deg): a joint-space return from the bar to
+/// The split of a movement from the bar to the bar where it was off the bar needs the arm
+/// to be still there: a single movement from the bar whose fingertip bulges away from it on
+/// its way is not cut at the bulge. Bench session 6000132 (250 Hz, 0.1 deg): a joint-space return from the bar to
 /// 1.2 cm from it passes 4.9 cm from the bar at full speed; no detection may end inside
 /// the middle half of any of its movements.
 #[test]

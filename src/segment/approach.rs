@@ -3,7 +3,6 @@
 //! that the motion after the stop is the same movement and not the next one.
 
 use super::close::Motion;
-use super::refine::mean;
 use super::segmenter::Segmenter;
 use super::speed::line_fit;
 use super::verdict::{posture_test, CAP_MARGIN_SIGMAS};
@@ -21,12 +20,18 @@ impl Segmenter {
         let Some(sigma) = self.sigma() else {
             return false;
         };
-        let tol = self.tolerance();
-        if posture_test(&self.target, m.rest_mean, m.rest_samples, sigma, &tol).passed() {
+        if self.start_check(m, sigma).passed() {
             return false;
         }
-        let run = self.postures(from, from + (to - from) / 2);
-        let stop = posture_test(&self.target, mean(&run), run.len(), sigma, &tol);
+        let tol = self.tolerance();
+        let half = from + (to - from) / 2;
+        let stop = posture_test(
+            &self.target,
+            self.mean_posture(from, half),
+            half + 1 - from,
+            sigma,
+            &tol,
+        );
         if stop.passed() || stop.miss >= tol.cap {
             return false;
         }

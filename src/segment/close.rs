@@ -4,7 +4,7 @@ use super::movement::{RestPosture, Segment, REST_BEFORE_TAIL_S};
 use super::refine::{mean, FinalRest};
 use super::segmenter::{Phase, Segmenter};
 use super::speed::line_fit;
-use super::verdict::{pointing_test, posture_test, PointingCheck, Verdict};
+use super::verdict::{pointing_test, PointingCheck, Verdict};
 
 /// A movement in progress.
 #[derive(Debug, Clone, Copy)]
@@ -155,7 +155,7 @@ impl Segmenter {
         let rest_q: Vec<[f64; 2]> = rest.iter().map(|r| r.1).collect();
         let tol = self.tolerance();
         let check = pointing_test(&self.target, &rest_q, sigma, &tol);
-        let start = posture_test(&self.target, m.rest_mean, m.rest_samples, sigma, &tol);
+        let start = self.start_check(&m, sigma);
         let from_bar = start.passed();
         let failure = check.and_then(|c| c.failure(self.target.bar_x));
         let verdict = if rest_before < st.min_rest {

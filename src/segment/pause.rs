@@ -3,8 +3,7 @@
 //! briefly for the movement to close.
 
 use super::close::Motion;
-use super::refine::mean;
-use super::refine::FinalRest;
+use super::refine::{mean, FinalRest};
 use super::segmenter::Segmenter;
 use super::speed::line_fit;
 use super::verdict::{pointing_test, posture_test, CAP_MARGIN_SIGMAS};
@@ -59,8 +58,7 @@ impl Segmenter {
         let tol = self.tolerance();
         let final_rest = self.postures(off, until);
         let end = pointing_test(&self.target, &final_rest, sigma, &tol)?;
-        let from_bar =
-            posture_test(&self.target, m.rest_mean, m.rest_samples, sigma, &tol).passed();
+        let from_bar = self.start_check(m, sigma).passed();
         // Pointing then return: the pause is on the bar; return then pointing: off it.
         let on_bar = match (from_bar, end.passed()) {
             (false, false) => true,

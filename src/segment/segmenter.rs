@@ -6,7 +6,7 @@ use super::movement::{Segment, SegmenterStats};
 use super::noise::{residual, NoiseEstimator};
 use super::settings::{SegmenterSettings, SettingsError};
 use super::speed::{line_fit, window_fit, window_speed, Fit, Sample};
-use super::verdict::{PointingTarget, PointingTolerance};
+use super::verdict::{posture_test, PointingCheck, PointingTarget, PointingTolerance};
 use std::collections::VecDeque;
 
 /// What a long still run is ([`Segmenter::creep`]).
@@ -157,6 +157,18 @@ impl Segmenter {
             floor: self.settings.pointing_floor,
             cap: self.settings.bar_tolerance,
         }
+    }
+
+    /// The pointing test on the rest before the movement `m`: passed when it starts with the
+    /// fingertip on the bar (a return, or an adjustment on the bar).
+    pub(super) fn start_check(&self, m: &Motion, sigma: [f64; 2]) -> PointingCheck {
+        posture_test(
+            &self.target,
+            m.rest_mean,
+            m.rest_samples,
+            sigma,
+            &self.tolerance(),
+        )
     }
 
     /// Angles of the samples `from..=to` (global indices).

@@ -85,9 +85,7 @@ impl PointingCheck {
             )
         })
     }
-}
 
-impl PointingCheck {
     /// For the check of a movement's rest before: why a movement that starts with the
     /// fingertip already on the bar (this check passed) is no pointing movement, or `None`.
     pub fn start_failure(&self, bar_x: f64) -> Option<String> {
