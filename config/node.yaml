@@ -32,6 +32,7 @@ rioc:
       min_rest: 0.05              # floor: rest required before an onset [s] (after a movement that came to rest, its still time counts);
                                   # with less, or within 0.4 s while the previous one never settled and the posture moved in between (or its final rest was one sample),
                                   # the new movement continues the previous one if that one neither started nor ended on the bar
+                                  # and peaked at most 12x the speed the still test resolves (a fast movement seen still has stopped)
       min_duration: 0.2           # floor: shorter movements are rejected [s]
       max_duration: 4.0           # cap: longer movements are rejected [s]
       max_gap: 0.25               # a larger gap in the stream restarts segmentation [s]

@@ -370,6 +370,18 @@ fn a_slow_movement_stopping_short_of_the_bar_is_one_movement() {
     nothing_else_accepted(&runs);
 }
 
+/// A movement that was fast for the noise (peak speed more than `STOP_RESOLUTION` times the
+/// speed the still test resolves) and was seen still has stopped: the next movement does
+/// not continue it, even when its refined onset lands in the pause. Bench sessions 12000184
+/// (30 Hz, 0.05 deg), 13000198 (30 Hz, 0.3 deg), 17000197 (100 Hz, 0.05 deg) and 24000179
+/// (500 Hz, 0.05 deg): an "other" movement and the pointing movement 0.14-0.41 s after it
+/// were emitted as one before, and the pointing movement was missed.
+#[test]
+fn a_movement_fast_for_the_noise_that_stopped_is_not_continued() {
+    let seeds = [12_000_184, 13_000_198, 17_000_197, 24_000_179];
+    nothing_else_accepted(&every_pointing_movement_found(&seeds, 21));
+}
+
 /// A movement that starts with the fingertip already on the bar and ends on it is an
 /// adjustment on the bar (or the slow end of a pointing movement detected on its own), not
 /// a pointing movement. Bench sessions 7000072 (200 Hz, 0.1 deg), 10000197 (200 Hz,

@@ -39,6 +39,9 @@ pub(super) struct Previous {
     /// Samples of its final rest, from its offset to where it closed (one: it never came
     /// to rest, the offset is the last sample seen still).
     pub final_samples: usize,
+    /// Whether its peak speed was more than [`STOP_RESOLUTION`] times the speed the still
+    /// test resolves at its offset: it came to a stop, never continued.
+    pub fast: bool,
 }
 
 /// A movement starting less than this after the previous one's offset (s) continues it
@@ -50,6 +53,14 @@ const CONTINUATION_GAP: f64 = 0.4;
 /// when that one never settled: half the shortest pause between two movements the
 /// segmenter must keep apart (150 ms), too short a gap for the drift test to measure.
 const NEAR_STOP_GAP: f64 = 0.075;
+
+/// A movement whose peak speed was more than this many times the speed the still test
+/// resolves (see [`Segmenter::resolution`]) came to a stop when it was seen still: the
+/// speed of a single movement dips into a still run only when the movement is slow for the
+/// noise. On the scenario corpus (seeds 1-22, 200 sessions each) every continued movement
+/// that was one movement peaked at most 10.5 times the resolution, while 11 of the 80
+/// continued that were two movements peaked at 12.8-76 times it.
+const STOP_RESOLUTION: f64 = 12.0;
 
 impl Segmenter {
     /// Whether the posture moved between the samples `from` and `to` (global indices):
@@ -118,7 +129,9 @@ impl Segmenter {
         let st = &self.settings;
         let continued = self
             .previous
-            .filter(|p| p.off == self.floor && p.on >= self.base && !p.at_bar && !p.from_bar)
+            .filter(|p| {
+                p.off == self.floor && p.on >= self.base && !p.at_bar && !p.from_bar && !p.fast
+            })
             .filter(|p| {
                 let unsettled = p.settled < st.offset_hold + st.rest_window;
                 on <= self.floor + 1
@@ -194,6 +207,9 @@ impl Segmenter {
             from_bar,
             settled,
             final_samples: rest_q.len(),
+            fast: self
+                .sigma()
+                .is_some_and(|s| m.peak > STOP_RESOLUTION * self.resolution(off, s)),
         });
         self.emit(on, off, &m, verdict, Some(rest_before), rest, check, out);
         self.floor = off;

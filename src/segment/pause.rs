@@ -76,9 +76,8 @@ impl Segmenter {
         let st = &self.settings;
         let paused = |g: usize| {
             let s = &self.buf[g - self.base];
-            let resolution = st.still_sigmas * sigma[0].max(sigma[1]) / s.fit.sxx.sqrt();
             s.speed < st.offset_speed
-                && resolution < PAUSE_RESOLUTION * m.peak
+                && self.resolution(g, sigma) < PAUSE_RESOLUTION * m.peak
                 && s.fit.slope_sigmas(sigma) < st.still_sigmas
                 && placed(s.fit.level, s.fit.n)
                 && s.fit.level_sigmas(m.rest_mean, m.rest_samples, sigma) > st.onset_sigmas

@@ -171,6 +171,14 @@ impl Segmenter {
         )
     }
 
+    /// The smallest speed (rad/s) the still test tells from rest at the sample `g` (global
+    /// index): `still_sigmas` standard deviations of the slope of its centred window, on
+    /// the noisier joint.
+    pub(super) fn resolution(&self, g: usize, sigma: [f64; 2]) -> f64 {
+        let fit = &self.buf[g - self.base].fit;
+        self.settings.still_sigmas * sigma[0].max(sigma[1]) / fit.sxx.sqrt()
+    }
+
     /// Angles of the samples `from..=to` (global indices).
     pub(super) fn postures(&self, from: usize, to: usize) -> Vec<[f64; 2]> {
         self.buf

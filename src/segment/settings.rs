@@ -72,8 +72,10 @@ pub struct SegmenterSettings {
     /// still), starting within 75 ms of its offset or within 0.4 s with the posture moving
     /// in between or with a final rest of the offset sample alone (it never came to rest),
     /// continues the previous one when that one neither started nor ended on
-    /// the bar (a slow movement that nearly stopped on its way: the speed of a DOC optimum
-    /// dips near zero where a joint reverses): the two are emitted again as one. A return
+    /// the bar and was slow for the noise (peak speed at most 12 times the speed the still
+    /// test resolves: a fast movement seen still has stopped), a slow movement that nearly
+    /// stopped on its way (the speed of a DOC optimum dips near zero where a joint
+    /// reverses): the two are emitted again as one. A return
     /// (from the bar) is never continued; a movement after it with too little rest is
     /// rejected.
     pub min_rest: f64,
