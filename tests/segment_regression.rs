@@ -382,6 +382,18 @@ fn a_movement_fast_for_the_noise_that_stopped_is_not_continued() {
     nothing_else_accepted(&every_pointing_movement_found(&seeds, 21));
 }
 
+/// The still run of a movement fast for the noise holds one sampling interval longer than
+/// its samples' span (the time they stand for), so that at 30 Hz three still samples close
+/// it: a 150-200 ms pause shows no more. Bench sessions 10000194, 11000093 and 20000070
+/// (30 Hz, 0.05 deg) and 7000059 (200 Hz, 0.1 deg): an "other" movement (or a return) and
+/// the pointing movement 0.16-0.28 s after it were one detection before, and the pointing
+/// movement was missed.
+#[test]
+fn a_fast_movement_closes_at_a_pause_of_three_samples() {
+    let seeds = [10_000_194, 11_000_093, 20_000_070, 7_000_059];
+    nothing_else_accepted(&every_pointing_movement_found(&seeds, 21));
+}
+
 /// A movement that starts with the fingertip already on the bar and ends on it is an
 /// adjustment on the bar (or the slow end of a pointing movement detected on its own), not
 /// a pointing movement. Bench sessions 7000072 (200 Hz, 0.1 deg), 10000197 (200 Hz,

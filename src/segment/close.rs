@@ -59,8 +59,10 @@ const NEAR_STOP_GAP: f64 = 0.075;
 /// speed of a single movement dips into a still run only when the movement is slow for the
 /// noise. On the scenario corpus (seeds 1-22, 200 sessions each) every continued movement
 /// that was one movement peaked at most 10.5 times the resolution, while 11 of the 80
-/// continued that were two movements peaked at 12.8-76 times it.
-const STOP_RESOLUTION: f64 = 12.0;
+/// continued that were two movements peaked at 12.8-76 times it. Such a movement is never
+/// continued, and its still run holds one sampling interval longer
+/// ([`Segmenter::fast`]).
+pub(super) const STOP_RESOLUTION: f64 = 12.0;
 
 impl Segmenter {
     /// Whether the posture moved between the samples `from` and `to` (global indices):
@@ -117,8 +119,11 @@ impl Segmenter {
     ) {
         // A movement continues the previous one (that one nearly stopped on its way: the
         // two are one movement, emitted again from the previous onset) when that one neither
-        // ended nor started on the bar and there was no rest between them: the refined onset
-        // is the previous offset (or the sample after) or less than `min_rest` after it; or
+        // ended nor started on the bar and there was no rest between them: less than
+        // `min_rest` as the rest test measures it (the gap to the refined onset, or how long
+        // the previous one was seen still if longer); or, when the previous one was slow for
+        // the noise (not `fast`: a fast movement seen still has stopped), the refined onset
+        // is the previous offset (or the sample after) or less than `min_rest` after it, or
         // the previous one was never seen still for `offset_hold + rest_window` (the slow end
         // of a slow movement reads as still) and the onset is less than NEAR_STOP_GAP after
         // it, or less than CONTINUATION_GAP after it and either the posture moved in the gap
@@ -129,17 +134,18 @@ impl Segmenter {
         let st = &self.settings;
         let continued = self
             .previous
-            .filter(|p| {
-                p.off == self.floor && p.on >= self.base && !p.at_bar && !p.from_bar && !p.fast
-            })
+            .filter(|p| p.off == self.floor && p.on >= self.base && !p.at_bar && !p.from_bar)
             .filter(|p| {
                 let unsettled = p.settled < st.offset_hold + st.rest_window;
-                on <= self.floor + 1
-                    || gap < st.min_rest
-                    || (unsettled
-                        && (gap < NEAR_STOP_GAP
-                            || (gap < CONTINUATION_GAP
-                                && (p.final_samples < 2 || self.drifts(self.floor, on)))))
+                // Less rest between them than `min_rest`, as the rest test measures it.
+                gap.max(p.settled) < st.min_rest
+                    || (!p.fast
+                        && (on <= self.floor + 1
+                            || gap < st.min_rest
+                            || (unsettled
+                                && (gap < NEAR_STOP_GAP
+                                    || (gap < CONTINUATION_GAP
+                                        && (p.final_samples < 2 || self.drifts(self.floor, on)))))))
             });
         let (on, m) = match continued {
             Some(p) => (
@@ -207,9 +213,7 @@ impl Segmenter {
             from_bar,
             settled,
             final_samples: rest_q.len(),
-            fast: self
-                .sigma()
-                .is_some_and(|s| m.peak > STOP_RESOLUTION * self.resolution(off, s)),
+            fast: self.fast(m.peak, off),
         });
         self.emit(on, off, &m, verdict, Some(rest_before), rest, check, out);
         self.floor = off;

@@ -1,6 +1,6 @@
 //! The online segmenter: a state machine over the smoothed posture, in units of the noise.
 
-use super::close::{Motion, Previous};
+use super::close::{Motion, Previous, STOP_RESOLUTION};
 use super::input::{extract, DropReason, Extracted, JointInput};
 use super::movement::{Segment, SegmenterStats};
 use super::noise::{residual, NoiseEstimator};
@@ -177,6 +177,14 @@ impl Segmenter {
     pub(super) fn resolution(&self, g: usize, sigma: [f64; 2]) -> f64 {
         let fit = &self.buf[g - self.base].fit;
         self.settings.still_sigmas * sigma[0].max(sigma[1]) / fit.sxx.sqrt()
+    }
+
+    /// Whether a movement of peak speed `peak` (rad/s) is fast for the noise at the sample
+    /// `g` (global index): more than [`STOP_RESOLUTION`] times the speed the still test
+    /// resolves there. Such a movement has stopped when it is seen still.
+    pub(super) fn fast(&self, peak: f64, g: usize) -> bool {
+        self.sigma()
+            .is_some_and(|s| peak > STOP_RESOLUTION * self.resolution(g, s))
     }
 
     /// Angles of the samples `from..=to` (global indices).
@@ -370,7 +378,15 @@ impl Segmenter {
             Phase::Moving(mut m) => {
                 m.peak = m.peak.max(speed);
                 let still = self.is_still(j, &fit, speed, m.peak);
-                let held = |since: usize, at: f64| at - self.buf[since - self.base].t;
+                // How long the still run has held: its samples' span, and for a movement fast
+                // for the noise (which stops when it is seen still) one sampling interval
+                // more, the time its samples stand for (at 30 Hz, 3 still samples hold a
+                // 75 ms stop: a 150 ms pause between two movements shows no more).
+                let sample = match self.fast(m.peak, g) {
+                    true => self.sampling_interval().unwrap_or(0.0),
+                    false => 0.0,
+                };
+                let held = |since: usize, at: f64| at - self.buf[since - self.base].t + sample;
                 match (still, m.still_since) {
                     // Came to rest and has stayed long enough for the final rest to be
                     // measured (`offset_hold + rest_window`): close.
