@@ -394,6 +394,18 @@ fn a_fast_movement_closes_at_a_pause_of_three_samples() {
     nothing_else_accepted(&every_pointing_movement_found(&seeds, 21));
 }
 
+/// A return that ends 1.3-1.4 cm from the bar (ambiguous, within `bar_tolerance`) and the
+/// pointing movement 165-180 ms after it, detected as one movement from the bar to the bar,
+/// are split at the pause the speed resolves: it fails the pointing test, so it is off the
+/// bar. Bench sessions 12000178 (200 Hz, 0.05 deg) and 19000254 (30 Hz, 0.1 deg), where
+/// the two were one detection, rejected by the start test, and the pointing movement was
+/// missed.
+#[test]
+fn a_return_ending_near_the_bar_is_split_from_the_next_pointing_movement() {
+    let runs = every_pointing_movement_found(&[12_000_178, 19_000_254], 12);
+    nothing_else_accepted(&runs);
+}
+
 /// A movement that starts with the fingertip already on the bar and ends on it is an
 /// adjustment on the bar (or the slow end of a pointing movement detected on its own), not
 /// a pointing movement. Bench sessions 7000072 (200 Hz, 0.1 deg), 10000197 (200 Hz,

@@ -36,17 +36,18 @@ impl Segmenter {
     /// A movement `m` refined to `on..=off` (final rest `off..=until`, mean `end_rest`)
     /// that is two movements with a pause between, which came to rest too briefly for the
     /// movement to close: either it starts off the bar, does not end on it (fails the
-    /// pointing test: a return may end within `bar_tolerance`, only farther than the
-    /// noise allows) and paused on the bar on its way (a pointing movement and its return),
-    /// or it starts on the bar, ends on it and paused farther from it than
-    /// `bar_tolerance` (a return and the next pointing movement). The pause is the longest
-    /// run of samples strictly inside the movement that are still on the centred window
-    /// (every joint's slope within `still_sigmas`, speed below `offset_speed`, and that test
-    /// resolves [`PAUSE_RESOLUTION`] of the peak speed), on the bar (or off it), more than
-    /// `onset_sigmas` from both the rest before and the final rest. When no sample passes
-    /// and the movement starts and ends on the bar, the pause is where it was still off the
-    /// bar ([`Self::turn_off_bar`]): at more noise the speed cannot resolve a short pause, a
-    /// line through 150 ms of positions can. `None` when there is no such pause.
+    /// pointing test: a return may end within `bar_tolerance`, only farther than the noise
+    /// allows) and paused on the bar on its way (a pointing movement and its return), or it
+    /// starts on the bar, ends on it and paused off it (failing the pointing test: a return
+    /// ending 1-1.5 cm from the bar, and the next pointing movement). The pause is the
+    /// longest run of samples strictly inside the movement that are still on the centred
+    /// window (every joint's slope within `still_sigmas`, speed below `offset_speed`, and
+    /// that test resolves [`PAUSE_RESOLUTION`] of the peak speed), on the bar (or off it),
+    /// more than `onset_sigmas` from both the rest before and the final rest. When no
+    /// sample passes and the movement starts and ends on the bar, the pause is where it was
+    /// still farther off the bar than `bar_tolerance` ([`Self::turn_off_bar`]): at more
+    /// noise the speed cannot resolve a short pause, a line through 150 ms of positions
+    /// can. `None` when there is no such pause.
     pub(super) fn pause_split(
         &self,
         m: &Motion,
@@ -67,11 +68,7 @@ impl Segmenter {
         };
         let placed = |level: [f64; 2], n: usize| {
             let c = posture_test(&self.target, level, n, sigma, &tol);
-            if on_bar {
-                c.passed()
-            } else {
-                c.miss > tol.cap
-            }
+            c.passed() == on_bar
         };
         let st = &self.settings;
         let paused = |g: usize| {
