@@ -428,9 +428,9 @@ fn a_pointing_movement_and_a_return_ending_near_the_bar_are_split_at_the_pause()
 
 /// The split of a movement from the bar to the bar where it was off the bar needs the arm
 /// to be still there: a single movement from the bar whose fingertip bulges away from it on
-/// its way is not cut at the bulge. Bench session 6000132 (250 Hz, 0.1 deg): a joint-space return from the bar to
-/// 1.2 cm from it passes 4.9 cm from the bar at full speed; no detection may end inside
-/// the middle half of any of its movements.
+/// its way is not cut at the bulge. Bench session 6000132 (250 Hz, 0.1 deg): a joint-space
+/// return from the bar to 1.2 cm from it passes 4.9 cm from the bar at full speed; no
+/// detection may end inside the middle half of any of its movements.
 #[test]
 fn a_movement_bulging_off_the_bar_is_not_split_at_the_bulge() {
     let runs = bench_sessions(&[6_000_132]);

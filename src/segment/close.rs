@@ -132,20 +132,24 @@ impl Segmenter {
         let gap = self.buf[on - self.base].t - self.floor_t;
         let sigma = self.sigma().unwrap_or([0.0; 2]);
         let st = &self.settings;
+        // The rest before the onset as the rest test measures it: the gap from the previous
+        // offset, or how long the previous movement was seen still, if longer.
+        let measured_rest = match self.previous {
+            Some(p) if p.off == self.floor => gap.max(p.settled),
+            _ => gap,
+        };
         let continued = self
             .previous
             .filter(|p| p.off == self.floor && p.on >= self.base && !p.at_bar && !p.from_bar)
             .filter(|p| {
-                let unsettled = p.settled < st.offset_hold + st.rest_window;
-                // Less rest between them than `min_rest`, as the rest test measures it.
-                gap.max(p.settled) < st.min_rest
-                    || (!p.fast
-                        && (on <= self.floor + 1
-                            || gap < st.min_rest
-                            || (unsettled
-                                && (gap < NEAR_STOP_GAP
-                                    || (gap < CONTINUATION_GAP
-                                        && (p.final_samples < 2 || self.drifts(self.floor, on)))))))
+                let touching = on <= self.floor + 1 || gap < st.min_rest;
+                let near_stop = || {
+                    p.settled < st.offset_hold + st.rest_window
+                        && (gap < NEAR_STOP_GAP
+                            || (gap < CONTINUATION_GAP
+                                && (p.final_samples < 2 || self.drifts(self.floor, on))))
+                };
+                measured_rest < st.min_rest || (!p.fast && (touching || near_stop()))
             });
         let (on, m) = match continued {
             Some(p) => (
@@ -161,11 +165,7 @@ impl Segmenter {
         };
         let (t_on, t_off) = (self.buf[on - self.base].t, self.buf[off - self.base].t);
         let duration = t_off - t_on;
-        let rest_before = match (continued, self.previous) {
-            (Some(p), _) => p.rest.duration,
-            (None, Some(p)) if p.off == self.floor => (t_on - self.floor_t).max(p.settled),
-            (None, _) => t_on - self.floor_t,
-        };
+        let rest_before = continued.map_or(measured_rest, |p| p.rest.duration);
         let rest: Vec<(f64, [f64; 2])> = self
             .buf
             .range(off - self.base..=until - self.base)

@@ -382,11 +382,13 @@ impl Segmenter {
                 // for the noise (which stops when it is seen still) one sampling interval
                 // more, the time its samples stand for (at 30 Hz, 3 still samples hold a
                 // 75 ms stop: a 150 ms pause between two movements shows no more).
-                let sample = match self.fast(m.peak, g) {
-                    true => self.sampling_interval().unwrap_or(0.0),
-                    false => 0.0,
+                let held = |since: usize, at: f64| {
+                    let span = at - self.buf[since - self.base].t;
+                    match self.fast(m.peak, g) {
+                        true => span + self.sampling_interval().unwrap_or(0.0),
+                        false => span,
+                    }
                 };
-                let held = |since: usize, at: f64| at - self.buf[since - self.base].t + sample;
                 match (still, m.still_since) {
                     // Came to rest and has stayed long enough for the final rest to be
                     // measured (`offset_hold + rest_window`): close.
