@@ -466,3 +466,15 @@ fn a_movement_bulging_off_the_bar_is_not_split_at_the_bulge() {
 fn a_small_pointing_movement_skipped_by_the_onset_is_split_from_its_return() {
     every_pointing_movement_found(&[8_000_035, 8_000_095, 9_000_079], 12);
 }
+
+/// One non-still sample in the still run of a movement fast for the noise (the still test
+/// is a 3-sigma test on every sample, so a pause lets some through) does not end the run
+/// before it has held `offset_hold`. Bench sessions 7000098 (30 Hz, 0.05 deg), 12000128
+/// (50 Hz, 0.2 deg) and 22000148 (200 Hz, 0.05 deg): an "other" movement (or a return) and
+/// the pointing movement 0.16-0.19 s after it were one detection before, and the pointing
+/// movement was missed.
+#[test]
+fn a_fast_movement_s_still_run_outlasts_one_non_still_sample() {
+    let seeds = [7_000_098, 12_000_128, 22_000_148];
+    nothing_else_accepted(&every_pointing_movement_found(&seeds, 17));
+}

@@ -19,6 +19,8 @@ pub(super) struct Motion {
     pub peak: f64,
     /// Global index of the first sample of the current still run.
     pub still_since: Option<usize>,
+    /// Global index of the one non-still sample the current still run has let through.
+    pub flicker: Option<usize>,
 }
 
 /// The last movement closed at rest: where it started and ended (global indices), its peak

@@ -372,6 +372,7 @@ impl Segmenter {
                         rest_first: first,
                         peak: speed,
                         still_since: None,
+                        flicker: None,
                     });
                 }
             }
@@ -402,7 +403,10 @@ impl Segmenter {
                         // third. One that speeds up is the next movement's slow start:
                         // close (the final rest ends where that one begins).
                         match self.creep(since, g) {
-                            Creep::SlowEnd { last_third } => m.still_since = Some(last_third),
+                            Creep::SlowEnd { last_third } => {
+                                m.still_since = Some(last_third);
+                                m.flicker = m.flicker.filter(|&f| f > last_third)
+                            }
                             Creep::NextStarted if self.stopped_short(&m, since, g) => {
                                 m.still_since = None
                             }
@@ -412,7 +416,18 @@ impl Segmenter {
                             }
                         }
                     }
-                    (true, since) => m.still_since = Some(since.unwrap_or(g)),
+                    (true, since) => {
+                        if since.is_none() {
+                            m.flicker = None
+                        }
+                        m.still_since = Some(since.unwrap_or(g))
+                    }
+                    // The sample after a let-through non-still one is not still either:
+                    // the rest ended before that one, too short to close on.
+                    (false, Some(_)) if m.flicker.is_some_and(|f| f + 1 == g) => {
+                        m.still_since = None;
+                        m.flicker = None
+                    }
                     // The rest ends: close on it if it lasted `offset_hold` and did not
                     // stop short of the bar on its way there, else the movement goes on.
                     (false, Some(since))
@@ -422,7 +437,21 @@ impl Segmenter {
                         self.close(m, g - 1, out);
                         return;
                     }
-                    (false, _) => m.still_since = None,
+                    // One non-still sample in the still run of a fast movement (which has
+                    // stopped when it is seen still) before the run has held `offset_hold`
+                    // is noise (a 3-sigma test on every sample of a pause lets some through):
+                    // the run goes on. A second one in a row ends it (arm above).
+                    (false, Some(since))
+                        if m.flicker.is_none()
+                            && self.fast(m.peak, g)
+                            && held(since, self.buf[j - 1].t) < self.settings.offset_hold =>
+                    {
+                        m.flicker = Some(g)
+                    }
+                    (false, _) => {
+                        m.still_since = None;
+                        m.flicker = None
+                    }
                 }
                 self.phase = Phase::Moving(m);
                 let t_detect = self.buf[m.detect - self.base].t;
