@@ -64,12 +64,12 @@ class_tests! {
     #[ignore = "issue 7 open: median onset error 48 ms > 30 ms on 3 sessions (recall 1.00)"]
     class_small_movements => SmallMovements;
     class_large_movements => LargeMovements;
-    #[ignore = "issue 7 open: two of 17 pointing movements rejected (recall 0.88): slow DOC movements whose continued chain ends before the slow end (60 sessions of the class: recall 0.983, precision 0.983)"]
+    #[ignore = "issue 7 open: median onset error 52 ms > 30 ms on 3 sessions (recall 1.00)"]
     class_slow_movements => SlowMovements;
     class_fast_movements => FastMovements;
     #[ignore = "issue 7 open: median onset error 41 ms > 30 ms on 3 sessions (recall 1.00)"]
     class_starts_near_the_bar => StartsNearTheBar;
-    #[ignore = "issue 7 open: median onset error 71 ms > 30 ms on 3 sessions"]
+    #[ignore = "issue 7 open: median onset error 67 ms > 30 ms on 3 sessions (recall 1.00)"]
     class_returns_near_the_bar => ReturnsNearTheBar;
     class_short_pauses => ShortPauses;
     #[ignore = "issue 7 open: median offset error 47 ms > 30 ms on 3 sessions (30 Hz)"]
@@ -477,4 +477,16 @@ fn a_small_pointing_movement_skipped_by_the_onset_is_split_from_its_return() {
 fn a_fast_movement_s_still_run_outlasts_one_non_still_sample() {
     let seeds = [7_000_098, 12_000_128, 22_000_148];
     nothing_else_accepted(&every_pointing_movement_found(&seeds, 17));
+}
+
+/// A movement slow for the noise but seen still for long for how slow it was (still for
+/// `settled` s, with `settled` times its peak-to-resolution ratio at least 1.15 s) came to a
+/// stop, and is not continued by the next one. Bench sessions 15000078 (30 Hz, 0.2 deg) and
+/// 20000121 (30 Hz, 0.3 deg): an "other" movement resting 0.4-0.5 s, then a pointing
+/// movement whose refined onset landed at (or 66 ms after) its offset; the two were
+/// continued as one, and the pointing movement was missed.
+#[test]
+fn a_movement_seen_still_long_for_its_speed_is_not_continued() {
+    let seeds = [15_000_078, 20_000_121];
+    nothing_else_accepted(&every_pointing_movement_found(&seeds, 12));
 }

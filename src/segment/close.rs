@@ -41,9 +41,10 @@ pub(super) struct Previous {
     /// Samples of its final rest, from its offset to where it closed (one: it never came
     /// to rest, the offset is the last sample seen still).
     pub final_samples: usize,
-    /// Whether its peak speed was more than [`STOP_RESOLUTION`] times the speed the still
-    /// test resolves at its offset: it came to a stop, never continued.
-    pub fast: bool,
+    /// Whether it came to a stop, never continued ([`Segmenter::stopped`]): its peak speed
+    /// was more than [`STOP_RESOLUTION`] times the speed the still test resolves at its
+    /// offset, or it was seen still for longer than [`STOPPED_STILL`] over that ratio.
+    pub stopped: bool,
 }
 
 /// A movement starting less than this after the previous one's offset (s) continues it
@@ -65,6 +66,15 @@ const NEAR_STOP_GAP: f64 = 0.075;
 /// continued, and its still run holds one sampling interval longer
 /// ([`Segmenter::fast`]).
 pub(super) const STOP_RESOLUTION: f64 = 12.0;
+
+/// A movement seen still for `settled` s whose peak speed was `ratio` times the speed the
+/// still test resolves came to a stop when `settled * ratio` is at least this (s): the slower
+/// a movement is for the noise, the longer its speed can dip into a still run (at the ratio
+/// [`STOP_RESOLUTION`], a run of 96 ms: `offset_hold` and about a sample). On the scenario
+/// corpus (seeds 7-24, 200 sessions each, every noise level) the continued movements that
+/// were one movement had at most 1.05 s (324 cases), while 9 of the 60 continued that were
+/// two had 1.27-3.47 s (an "other" movement resting 0.23-0.5 s, then a pointing movement).
+pub(super) const STOPPED_STILL: f64 = 1.15;
 
 impl Segmenter {
     /// Whether the posture moved between the samples `from` and `to` (global indices):
@@ -123,8 +133,9 @@ impl Segmenter {
         // two are one movement, emitted again from the previous onset) when that one neither
         // ended nor started on the bar and there was no rest between them: less than
         // `min_rest` as the rest test measures it (the gap to the refined onset, or how long
-        // the previous one was seen still if longer); or, when the previous one was slow for
-        // the noise (not `fast`: a fast movement seen still has stopped), the refined onset
+        // the previous one was seen still if longer); or, when the previous one did not come
+        // to a stop (not `stopped`: fast for the noise, or seen still too long for how slow
+        // it was), the refined onset
         // is the previous offset (or the sample after) or less than `min_rest` after it, or
         // the previous one was never seen still for `offset_hold + rest_window` (the slow end
         // of a slow movement reads as still) and the onset is less than NEAR_STOP_GAP after
@@ -151,7 +162,7 @@ impl Segmenter {
                             || (gap < CONTINUATION_GAP
                                 && (p.final_samples < 2 || self.drifts(self.floor, on))))
                 };
-                measured_rest < st.min_rest || (!p.fast && (touching || near_stop()))
+                measured_rest < st.min_rest || (!p.stopped && (touching || near_stop()))
             });
         let (on, m) = match continued {
             Some(p) => (
@@ -215,7 +226,7 @@ impl Segmenter {
             from_bar,
             settled,
             final_samples: rest_q.len(),
-            fast: self.fast(m.peak, off),
+            stopped: self.stopped(m.peak, off, settled),
         });
         self.emit(on, off, &m, verdict, Some(rest_before), rest, check, out);
         self.floor = off;
