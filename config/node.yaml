@@ -24,7 +24,8 @@ rioc:
       onset_speed: 2.0            # cap: a smoothed speed above this always counts as motion [rad/s]
       offset_speed: 0.45          # cap: not at rest while the smoothed speed is above this [rad/s]
       offset_hold: 0.075          # a movement ends after this long at rest [s] (30 Hz: 150 ms pauses; a movement fast
-                                  # for the noise also counts one sampling interval: 3 still samples at 30 Hz)
+                                  # for the noise also counts one sampling interval: 3 still samples at 30 Hz,
+                                  # and its still run outlasts one non-still sample)
       creep_sigmas: 4.0           # the final rest must not creep: its first and last thirds differ by < this many noise sd
       rest_speed: 0.03            # fallback refinement: "near zero" speed floor [rad/s] ...
       rest_fraction: 0.03         # ... or this fraction of the peak speed, if larger

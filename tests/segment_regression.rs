@@ -480,7 +480,7 @@ fn a_fast_movement_s_still_run_outlasts_one_non_still_sample() {
 }
 
 /// A movement slow for the noise but seen still for long for how slow it was (still for
-/// `settled` s, with `settled` times its peak-to-resolution ratio at least 1.15 s) came to a
+/// `settled` s, with `settled` times its peak-to-resolution ratio at least 1.22 s) came to a
 /// stop, and is not continued by the next one. Bench sessions 15000078 (30 Hz, 0.2 deg) and
 /// 20000121 (30 Hz, 0.3 deg): an "other" movement resting 0.4-0.5 s, then a pointing
 /// movement whose refined onset landed at (or 66 ms after) its offset; the two were

@@ -70,11 +70,12 @@ pub(super) const STOP_RESOLUTION: f64 = 12.0;
 /// A movement seen still for `settled` s whose peak speed was `ratio` times the speed the
 /// still test resolves came to a stop when `settled * ratio` is at least this (s): the slower
 /// a movement is for the noise, the longer its speed can dip into a still run (at the ratio
-/// [`STOP_RESOLUTION`], a run of 96 ms: `offset_hold` and about a sample). On the scenario
-/// corpus (seeds 7-24, 200 sessions each, every noise level) the continued movements that
-/// were one movement had at most 1.05 s (324 cases), while 9 of the 60 continued that were
-/// two had 1.27-3.47 s (an "other" movement resting 0.23-0.5 s, then a pointing movement).
-pub(super) const STOPPED_STILL: f64 = 1.15;
+/// [`STOP_RESOLUTION`], a run of about 100 ms: `offset_hold` and a sample). On the scenario
+/// corpus (seeds 1-24, 200 sessions each, every noise level) the continued movements that
+/// were one movement had at most 1.18 s (456 cases), while 10 of the 79 continued that were
+/// two had 1.27-3.47 s (mostly an "other" movement resting 0.23-0.5 s, then a pointing
+/// movement); the threshold is midway.
+pub(super) const STOPPED_STILL: f64 = 1.22;
 
 impl Segmenter {
     /// Whether the posture moved between the samples `from` and `to` (global indices):

@@ -49,7 +49,8 @@ pub struct SegmenterSettings {
     pub offset_speed: f64,
     /// A movement ends after this long at rest (s): the span of its still samples, plus
     /// one sampling interval for a movement fast for the noise (peak speed more than 12
-    /// times the speed the still test resolves), which stops when it is seen still.
+    /// times the speed the still test resolves), which stops when it is seen still; such a
+    /// movement's still run also outlasts one non-still sample before it has held this long.
     pub offset_hold: f64,
     /// The final rest must not creep: the mean postures of the first and last thirds of the
     /// still run before closing differ by at most this many standard deviations on every
