@@ -479,14 +479,17 @@ fn a_fast_movement_s_still_run_outlasts_one_non_still_sample() {
     nothing_else_accepted(&every_pointing_movement_found(&seeds, 17));
 }
 
-/// A movement slow for the noise but seen still for long for how slow it was (still for
-/// `settled` s, with `settled` times its peak-to-resolution ratio at least 1.22 s) came to a
-/// stop, and is not continued by the next one. Bench sessions 15000078 (30 Hz, 0.2 deg) and
-/// 20000121 (30 Hz, 0.3 deg): an "other" movement resting 0.4-0.5 s, then a pointing
-/// movement whose refined onset landed at (or 66 ms after) its offset; the two were
-/// continued as one, and the pointing movement was missed.
+/// A movement slow for the noise came to a stop when the rest before the next one (the gap
+/// to that one's refined onset, or how long it was seen still, if longer) is long for how
+/// slow it was: that rest times its peak-to-resolution ratio is at least 1.22 s. It is not
+/// continued by the next one. Bench sessions 15000078 (30 Hz, 0.2 deg) and 20000121 (30 Hz,
+/// 0.3 deg): an "other" movement seen still 0.4-0.5 s, then a pointing movement whose
+/// refined onset landed at (or 66 ms after) its offset; 22000258 (100 Hz, 0.3 deg),
+/// 23000161 (500 Hz, 0.1 deg) and 23000241 (200 Hz, 0.3 deg): an "other" movement, then a
+/// pointing movement 0.37-0.38 s after its offset. The two were continued as one, and the
+/// pointing movement was missed.
 #[test]
-fn a_movement_seen_still_long_for_its_speed_is_not_continued() {
-    let seeds = [15_000_078, 20_000_121];
-    nothing_else_accepted(&every_pointing_movement_found(&seeds, 12));
+fn a_movement_that_rested_long_for_its_speed_is_not_continued() {
+    let seeds = [15_000_078, 20_000_121, 22_000_258, 23_000_161, 23_000_241];
+    nothing_else_accepted(&every_pointing_movement_found(&seeds, 25));
 }

@@ -41,10 +41,19 @@ pub(super) struct Previous {
     /// Samples of its final rest, from its offset to where it closed (one: it never came
     /// to rest, the offset is the last sample seen still).
     pub final_samples: usize,
-    /// Whether it came to a stop, never continued ([`Segmenter::stopped`]): its peak speed
-    /// was more than [`STOP_RESOLUTION`] times the speed the still test resolves at its
-    /// offset, or it was seen still for longer than [`STOPPED_STILL`] over that ratio.
-    pub stopped: bool,
+    /// Its peak speed over the speed the still test resolves at its offset
+    /// ([`Segmenter::speed_ratio`]; 0 without a noise estimate).
+    pub speed_ratio: f64,
+}
+
+impl Previous {
+    /// Whether it came to a stop before the next movement, which then never continues it:
+    /// it was fast for the noise (`speed_ratio` above [`STOP_RESOLUTION`]), or the rest
+    /// before the next one (`rest` s, as the rest test measures it) times `speed_ratio` is
+    /// at least [`STOPPED_STILL`].
+    fn stopped(&self, rest: f64) -> bool {
+        self.speed_ratio > STOP_RESOLUTION || rest * self.speed_ratio >= STOPPED_STILL
+    }
 }
 
 /// A movement starting less than this after the previous one's offset (s) continues it
@@ -67,14 +76,15 @@ const NEAR_STOP_GAP: f64 = 0.075;
 /// ([`Segmenter::fast`]).
 pub(super) const STOP_RESOLUTION: f64 = 12.0;
 
-/// A movement seen still for `settled` s whose peak speed was `ratio` times the speed the
-/// still test resolves came to a stop when `settled * ratio` is at least this (s): the slower
-/// a movement is for the noise, the longer its speed can dip into a still run (at the ratio
-/// [`STOP_RESOLUTION`], a run of about 100 ms: `offset_hold` and a sample). On the scenario
-/// corpus (seeds 1-24, 200 sessions each, every noise level) the continued movements that
-/// were one movement had at most 1.18 s (456 cases), while 10 of the 79 continued that were
-/// two had 1.27-3.47 s (mostly an "other" movement resting 0.23-0.5 s, then a pointing
-/// movement); the threshold is midway.
+/// A movement whose peak speed was `ratio` times the speed the still test resolves came to
+/// a stop when the rest before the next one (as the rest test measures it: the gap to the
+/// next refined onset, or how long it was seen still, if longer) times `ratio` is at least
+/// this (s): the slower a movement is for the noise, the longer its speed can stay under
+/// the resolution (at the ratio [`STOP_RESOLUTION`], about 100 ms: `offset_hold` and a
+/// sample). On the scenario corpus (seeds 1-24, 200 sessions each, every noise level) the
+/// continued movements that were one movement had at most 1.18 s (456 cases), while 14 of
+/// the 79 continued that were two had 1.27-3.47 s (an "other" movement resting 0.23-0.5 s,
+/// or a gap of 0.23-0.38 s, then a pointing movement); the threshold is midway.
 pub(super) const STOPPED_STILL: f64 = 1.22;
 
 impl Segmenter {
@@ -135,7 +145,7 @@ impl Segmenter {
         // ended nor started on the bar and there was no rest between them: less than
         // `min_rest` as the rest test measures it (the gap to the refined onset, or how long
         // the previous one was seen still if longer); or, when the previous one did not come
-        // to a stop (not `stopped`: fast for the noise, or seen still too long for how slow
+        // to a stop (`Previous::stopped`: fast for the noise, or a rest too long for how slow
         // it was), the refined onset
         // is the previous offset (or the sample after) or less than `min_rest` after it, or
         // the previous one was never seen still for `offset_hold + rest_window` (the slow end
@@ -163,7 +173,8 @@ impl Segmenter {
                             || (gap < CONTINUATION_GAP
                                 && (p.final_samples < 2 || self.drifts(self.floor, on))))
                 };
-                measured_rest < st.min_rest || (!p.stopped && (touching || near_stop()))
+                measured_rest < st.min_rest
+                    || (!p.stopped(measured_rest) && (touching || near_stop()))
             });
         let (on, m) = match continued {
             Some(p) => (
@@ -227,7 +238,7 @@ impl Segmenter {
             from_bar,
             settled,
             final_samples: rest_q.len(),
-            stopped: self.stopped(m.peak, off, settled),
+            speed_ratio: self.speed_ratio(m.peak, off),
         });
         self.emit(on, off, &m, verdict, Some(rest_before), rest, check, out);
         self.floor = off;

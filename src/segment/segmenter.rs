@@ -1,6 +1,6 @@
 //! The online segmenter: a state machine over the smoothed posture, in units of the noise.
 
-use super::close::{Motion, Previous, STOPPED_STILL, STOP_RESOLUTION};
+use super::close::{Motion, Previous, STOP_RESOLUTION};
 use super::input::{extract, DropReason, Extracted, JointInput};
 use super::movement::{Segment, SegmenterStats};
 use super::noise::{residual, NoiseEstimator};
@@ -183,19 +183,13 @@ impl Segmenter {
     /// `g` (global index): more than [`STOP_RESOLUTION`] times the speed the still test
     /// resolves there. Such a movement has stopped when it is seen still.
     pub(super) fn fast(&self, peak: f64, g: usize) -> bool {
-        self.sigma()
-            .is_some_and(|s| peak > STOP_RESOLUTION * self.resolution(g, s))
+        self.speed_ratio(peak, g) > STOP_RESOLUTION
     }
 
-    /// Whether a movement of peak speed `peak` (rad/s), seen still for `settled` s before it
-    /// closed at the sample `g` (global index), came to a stop: it is [`Segmenter::fast`],
-    /// or `settled` times its ratio to the still test's resolution is at least
-    /// [`STOPPED_STILL`].
-    pub(super) fn stopped(&self, peak: f64, g: usize, settled: f64) -> bool {
-        self.fast(peak, g)
-            || self
-                .sigma()
-                .is_some_and(|s| settled * peak / self.resolution(g, s) >= STOPPED_STILL)
+    /// A peak speed `peak` (rad/s) over the speed the still test resolves at the sample `g`
+    /// (global index); 0 without a noise estimate.
+    pub(super) fn speed_ratio(&self, peak: f64, g: usize) -> f64 {
+        self.sigma().map_or(0.0, |s| peak / self.resolution(g, s))
     }
 
     /// Angles of the samples `from..=to` (global indices).
