@@ -146,13 +146,12 @@ impl Segmenter {
         // `min_rest` as the rest test measures it (the gap to the refined onset, or how long
         // the previous one was seen still if longer); or, when the previous one did not come
         // to a stop (`Previous::stopped`: fast for the noise, or a rest too long for how slow
-        // it was), the refined onset
-        // is the previous offset (or the sample after) or less than `min_rest` after it, or
-        // the previous one was never seen still for `offset_hold + rest_window` (the slow end
-        // of a slow movement reads as still) and the onset is less than NEAR_STOP_GAP after
-        // it, or less than CONTINUATION_GAP after it and either the posture moved in the gap
-        // or the previous one's final rest was its offset sample alone. A return (from the
-        // bar) is never continued.
+        // it was), the refined onset is the previous offset (or the sample after) or less
+        // than `min_rest` after it, or the previous one was never seen still for
+        // `offset_hold + rest_window` (the slow end of a slow movement reads as still) and
+        // the onset is less than NEAR_STOP_GAP after it, or less than CONTINUATION_GAP after
+        // it and either the posture moved in the gap or the previous one's final rest was its
+        // offset sample alone. A return (from the bar) is never continued.
         let gap = self.buf[on - self.base].t - self.floor_t;
         let sigma = self.sigma().unwrap_or([0.0; 2]);
         let st = &self.settings;
