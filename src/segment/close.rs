@@ -23,6 +23,14 @@ pub(super) struct Motion {
     pub flicker: Option<usize>,
 }
 
+impl Motion {
+    /// Ends the current still run (and the non-still sample it let through).
+    pub fn end_still_run(&mut self) {
+        self.still_since = None;
+        self.flicker = None;
+    }
+}
+
 /// The last movement closed at rest: where it started and ended (global indices), its peak
 /// speed and rest before, and whether it ended on the bar.
 #[derive(Debug, Clone, Copy)]

@@ -413,7 +413,7 @@ impl Segmenter {
                                 m.flicker = m.flicker.filter(|&f| f > last_third)
                             }
                             Creep::NextStarted if self.stopped_short(&m, since, g) => {
-                                m.still_since = None
+                                m.end_still_run()
                             }
                             Creep::Rest | Creep::NextStarted => {
                                 self.close(m, g, out);
@@ -421,18 +421,10 @@ impl Segmenter {
                             }
                         }
                     }
-                    (true, since) => {
-                        if since.is_none() {
-                            m.flicker = None
-                        }
-                        m.still_since = Some(since.unwrap_or(g))
-                    }
+                    (true, since) => m.still_since = Some(since.unwrap_or(g)),
                     // The sample after a let-through non-still one is not still either:
                     // the rest ended before that one, too short to close on.
-                    (false, Some(_)) if m.flicker.is_some_and(|f| f + 1 == g) => {
-                        m.still_since = None;
-                        m.flicker = None
-                    }
+                    (false, Some(_)) if m.flicker.is_some_and(|f| f + 1 == g) => m.end_still_run(),
                     // The rest ends: close on it if it lasted `offset_hold` and did not
                     // stop short of the bar on its way there, else the movement goes on.
                     (false, Some(since))
@@ -453,10 +445,7 @@ impl Segmenter {
                     {
                         m.flicker = Some(g)
                     }
-                    (false, _) => {
-                        m.still_since = None;
-                        m.flicker = None
-                    }
+                    (false, _) => m.end_still_run(),
                 }
                 self.phase = Phase::Moving(m);
                 let t_detect = self.buf[m.detect - self.base].t;
