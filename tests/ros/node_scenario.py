@@ -38,7 +38,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 from mcap_ros2.reader import read_ros2_messages
 from scenario_support import (EXIT_NO_DISCOVERY, NoDiscovery, check, from_recording,
-                              no_discovery, summary, wait_for)
+                              no_discovery, summary, wait_for, wait_started)
 
 def stamp(t):
     sec = math.floor(t)
@@ -75,6 +75,7 @@ def main():
          "-p", "diagnostics_period_s:=0.5", "-r", f"/joint_states:={a.topic}"],
         stdout=log, stderr=subprocess.STDOUT)
 
+    check("node started", wait_started(a.log))
     rclpy.init()
     node = rclpy.create_node("rioc_scenario")
     got = {"cw": [], "traj": [], "diag": [], "rosout": [], "sw": [], "straj": []}

@@ -52,6 +52,19 @@ def from_recording(d):
     return m
 
 
+def wait_started(log_path, timeout=30):
+    """Waits until the rioc node logging to `log_path` has logged its start-up line, printed
+    once all its topics and services exist; whether it did. rclpy must not join the domain
+    before that: a Fast DDS participant that discovers a rioc node while the node is still
+    creating its endpoints sometimes never learns some of them (its SEDP reader acknowledges
+    them all, yet e.g. the joint-state subscription never matches). Measured on 2 cores under
+    load: 6 of 80 two-arm runs without this wait, 0 of 80 with it."""
+    def started():
+        with open(log_path) as f:
+            return " on domain " in f.read()
+    return wait_for(started, timeout)
+
+
 def wait_for(pred, timeout, step=0.05):
     """Polls `pred` every `step` s until it holds or `timeout` s have passed; its last value."""
     end = time.monotonic() + timeout

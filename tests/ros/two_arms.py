@@ -4,7 +4,8 @@ a network namespace.
     python tests/ros/two_arms.py --rioc BIN --left BAG --left-movements 1,0 \
         --right BAG --right-movements 1,0,1,0 [--rate 4]
 
-Starts both nodes with only `-r __ns:=...` (no topic remapping), streams the LEFT recording
+Starts both nodes with only `-r __ns:=...` (no topic remapping), waits for their start-up
+lines (see scenario_support.wait_started), streams the LEFT recording
 on /left/joint_states and the RIGHT one on /right/joint_states with two rclpy publishers at
 the same time, and checks that each node publishes one CostWeights per movement of its own
 arm only (on /left/rioc/cost_weights and /right/rioc/cost_weights), a SubjectWeights per
@@ -30,7 +31,7 @@ from rioc_msgs.msg import CostWeights, SubjectWeights
 from sensor_msgs.msg import JointState
 from mcap_ros2.reader import read_ros2_messages
 from scenario_support import (EXIT_NO_DISCOVERY, NoDiscovery, check, from_recording,
-                              no_discovery, summary, wait_for)
+                              no_discovery, summary, wait_for, wait_started)
 
 ARMS = ["left", "right"]
 
@@ -94,6 +95,7 @@ def main():
              "-p", "diagnostics_period_s:=0.5", "-r", f"__ns:=/{arm}"],
             stdout=logs[arm], stderr=subprocess.STDOUT)
 
+    started = {arm: wait_started(f"{a.log_dir}/node_{arm}.log") for arm in ARMS}
     rclpy.init()
     node = rclpy.create_node("rioc_two_arms")
     got = {(arm, k): [] for arm in ARMS for k in ("cw", "sw")}
@@ -125,6 +127,8 @@ def main():
     codes = {}
     discovered = True
     try:
+        for arm in ARMS:
+            check(f"/{arm}/rioc started", started[arm])
         for arm in ARMS:
             matched = wait_for(lambda: pubs[arm].get_subscription_count() > 0, 30)
             check(f"/{arm}/rioc subscribes to /{arm}/joint_states", matched)
