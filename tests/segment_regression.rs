@@ -370,6 +370,20 @@ fn a_slow_movement_stopping_short_of_the_bar_is_one_movement() {
     nothing_else_accepted(&runs);
 }
 
+/// A slow movement that crosses the bar, overshoots by a few mm and comes back is one
+/// movement: its slow passage through the bar is no pause there. Bench sessions 11000190
+/// (50 Hz, 0.2 deg: through the bar at 0.1 rad/s, 5.9 mm beyond, back at under 0.04 rad/s),
+/// 13000100 (100 Hz, 0.3 deg) and 21000242 (50 Hz, 0.3 deg), where the pointing movement was
+/// closed at its overshoot and rejected before (the way back detected alone, or not at all).
+/// A pointing movement that rests on the bar before a return ending beyond it, which the
+/// speed does not separate, is still split from it there (2000056, 30 Hz, 0.05 deg).
+#[test]
+fn a_slow_movement_overshooting_the_bar_is_one_movement() {
+    let seeds = [11_000_190, 13_000_100, 21_000_242, 2_000_056];
+    let runs = every_pointing_movement_found(&seeds, 21);
+    nothing_else_accepted(&runs);
+}
+
 /// A movement that was fast for the noise (peak speed more than `STOP_RESOLUTION` times the
 /// speed the still test resolves) and was seen still has stopped: the next movement does
 /// not continue it, even when its refined onset lands in the pause. Bench sessions 12000184
