@@ -5,12 +5,12 @@ a network namespace.
         --right BAG --right-movements 1,0,1,0 [--rate 4]
 
 Starts both nodes with only `-r __ns:=...` (no topic remapping), waits for their start-up
-lines (see scenario_support.wait_started), streams the LEFT recording
-on /left/joint_states and the RIGHT one on /right/joint_states with two rclpy publishers at
-the same time, and checks that each node publishes one CostWeights per movement of its own
-arm only (on /left/rioc/cost_weights and /right/rioc/cost_weights), a SubjectWeights per
-movement on its own ~/subject_weights, and diagnostics named by its fully qualified name
-on the shared /diagnostics. Prints one line per check; exits 1 if any failed.
+lines (scenario_support.wait_started), streams the LEFT recording on /left/joint_states and
+the RIGHT one on /right/joint_states with two rclpy publishers at the same time, and checks
+that each node publishes one CostWeights per movement of its own arm only (on
+/left/rioc/cost_weights and /right/rioc/cost_weights), a SubjectWeights per movement on its
+own ~/subject_weights, and diagnostics named by its fully qualified name on the shared
+/diagnostics. Prints one line per check; exits 1 if any failed.
 """
 
 import argparse
