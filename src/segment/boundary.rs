@@ -57,14 +57,23 @@ fn smoothed(d: &[f64], w: usize) -> Vec<f64> {
 /// increasing times `t`: the first half of a point-to-point profile, `c + a s((t - t0) / T)`
 /// with `T = 2 r (t_50 - t0)` where the smoothed `d` (moving average of half-width `smooth`
 /// samples) crosses [`FIT_UP_TO`] at `t_50` and `r` one of [`DURATION_RATIOS`], fitted to
-/// the samples up to `t_50`. The shape `s` is one of [`SHAPES`] blends of minimum jerk
-/// (leaves rest with zero acceleration, like a minimum-jerk hand path) and minimum acceleration (leaves rest with a finite
-/// acceleration, like a DOC optimum whose torque jumps at the start): fitting one shape to
-/// both biases the onset of the other by tens of ms. `t0`, `r` and the shape come from the
-/// smallest residual (the symmetric minimum jerk unless another is better by
-/// [`SHAPE_MARGIN`]), `t0` on the sample grid and then to a sixteenth of a step. `None`
-/// when `d` never gets half way or too few samples precede that.
-pub(crate) fn fit_departure(t: &[f64], d: &[f64], smooth: usize) -> Option<f64> {
+/// the samples up to `t_50`, `t0` on the sample grid and then to a sixteenth of a step.
+/// The shape `s` is a blend ([`blend`]) of minimum jerk (leaves rest with zero
+/// acceleration, like a minimum-jerk hand path) and minimum acceleration (leaves rest with
+/// a finite acceleration): fitting one shape to a movement of another biases its onset by
+/// tens of ms. The symmetric minimum jerk is kept unless another of [`SHAPES`] fits better
+/// by [`SHAPE_MARGIN`] residual variances ([`Departure::kept`]); a [`FRONT_LOADED`] shape
+/// (a DOC optimum: its torque jumps at the start and its speed peaks early) is taken over
+/// that one when its squared residuals are smaller by more than [`FRONT_LOADED_MARGIN`]
+/// times `noise_var`, the variance of one sample of `d` from the sensor noise
+/// ([`Departure::best`]). `None` when `d` never gets half way or too few samples precede
+/// that.
+pub(crate) fn fit_departure(
+    t: &[f64],
+    d: &[f64],
+    smooth: usize,
+    noise_var: f64,
+) -> Option<Departure> {
     if t.len() != d.len() || t.len() < 6 {
         return None;
     }
@@ -76,32 +85,46 @@ pub(crate) fn fit_departure(t: &[f64], d: &[f64], smooth: usize) -> Option<f64> 
     let f = (FIT_UP_TO - sm[k - 1]) / (sm[k] - sm[k - 1]);
     let t50 = t[k - 1] + f.clamp(0.0, 1.0) * (t[k] - t[k - 1]);
     let (t, d) = (&t[..=k], &d[..=k]);
-    // Another shape must fit better than the symmetric minimum jerk by SHAPE_MARGIN residual
-    // variances: in noise one of the many candidates always fits a little better by chance,
-    // and the freer choice makes the time less certain.
-    let Some(plain) = fit_shape(t, d, t50, 0.0, 1.0) else {
-        return candidates()
+    let best_of = |shapes: &[f64]| {
+        shapes
+            .iter()
+            .flat_map(|&b| DURATION_RATIOS.iter().map(move |&r| (b, r)))
+            .filter(|&candidate| candidate != (0.0, 1.0))
             .filter_map(|(beta, r)| fit_shape(t, d, t50, beta, r))
             .min_by(|a, b| a.1.total_cmp(&b.1))
-            .map(|x| x.0);
     };
-    let best = candidates()
-        .filter(|&candidate| candidate != (0.0, 1.0))
-        .filter_map(|(beta, r)| fit_shape(t, d, t50, beta, r))
-        .fold(plain, |a, b| if b.1 < a.1 { b } else { a });
-    let variance = plain.1 / (d.len() as f64 - 3.0).max(1.0);
-    Some(if best.1 < plain.1 - SHAPE_MARGIN * variance {
-        best.0
-    } else {
-        plain.0
-    })
+    let front = best_of(&FRONT_LOADED);
+    // Another of SHAPES must fit better than the symmetric minimum jerk by SHAPE_MARGIN
+    // residual variances: in noise one of the many candidates always fits a little better
+    // by chance, and the freer choice makes the time less certain.
+    let base = match (fit_shape(t, d, t50, 0.0, 1.0), best_of(&SHAPES)) {
+        (Some(plain), Some(other)) => {
+            let variance = plain.1 / (d.len() as f64 - 3.0).max(1.0);
+            Some(if other.1 < plain.1 - SHAPE_MARGIN * variance {
+                other
+            } else {
+                plain
+            })
+        }
+        (plain, other) => plain.or(other),
+    };
+    let kept = base.or(front)?.0;
+    let best = match (base, front) {
+        (Some(b), Some(f)) if f.1 < b.1 - FRONT_LOADED_MARGIN * noise_var => f.0,
+        _ => kept,
+    };
+    Some(Departure { kept, best })
 }
 
-/// Every (shape, duration ratio) pair of [`SHAPES`] x [`DURATION_RATIOS`].
-fn candidates() -> impl Iterator<Item = (f64, f64)> {
-    SHAPES
-        .iter()
-        .flat_map(|&b| DURATION_RATIOS.iter().map(move |&r| (b, r)))
+/// The departure time of [`fit_departure`] by two choices of shape.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Departure {
+    /// Of [`SHAPES`] only, the symmetric minimum jerk kept unless another fits better by
+    /// [`SHAPE_MARGIN`]: the time the segmenter's tests were measured on (rest before,
+    /// continuation, duration).
+    pub kept: f64,
+    /// The best fit, [`FRONT_LOADED`] shapes included: the published boundary.
+    pub best: f64,
 }
 
 /// The departure `(t0, sse)` of the blend `beta` with duration `2 r (t50 - t0)` fitted to
@@ -133,13 +156,28 @@ const SHAPE_MARGIN: f64 = 2.0;
 /// Shapes of [`fit_departure`]: the weight of minimum acceleration in the blend.
 const SHAPES: [f64; 3] = [0.0, 0.5, 1.0];
 
+/// Front-loaded shapes of [`fit_departure`]: blends past minimum acceleration (weights
+/// above 1), whose acceleration starts larger and decays sooner, so that the speed peaks
+/// before the half-way time (still rising everywhere up to the weight 5). Optima of the arm
+/// DOC leave rest like this: the torque jumps at the start, and a slow movement's speed
+/// can peak at a quarter of its duration; with only [`SHAPES`] their onsets came out
+/// tens of ms early (slow movements of the scenario corpus at 0.3 deg, 40 sessions: median
+/// onset error 64 ms, 58 ms early; with these 26 ms, 22 ms early).
+const FRONT_LOADED: [f64; 3] = [1.5, 2.0, 2.5];
+
+/// A front-loaded shape must lower the squared residuals by this many noise variances of
+/// one sample: the penalty of its one more free choice (Akaike's 2 per parameter). With
+/// none (0), minimum-jerk movements at 30-50 Hz took front-loaded fits by chance (median
+/// onset error 30-36 ms -> 64-67 ms); with 2, 34-38 ms.
+const FRONT_LOADED_MARGIN: f64 = 2.0;
+
 /// Profile durations of [`fit_departure`], in units of `2 (t_50 - t0)`: a symmetric
 /// profile has 1, a skewed one (DOC optima often peak early or late) another.
 const DURATION_RATIOS: [f64; 9] = [0.5, 0.6, 0.7, 0.85, 1.0, 1.2, 1.4, 1.7, 2.0];
 
-/// Blend of the minimum-jerk (`beta = 0`, `10 x^3 - 15 x^4 + 6 x^5`) and
-/// minimum-acceleration (`beta = 1`, `3 x^2 - 2 x^3`) progress on `[0, 1]`; both are 1/2
-/// at `x = 1/2`, so `T = 2 (t_50 - t0)` holds for every blend.
+/// Blend `(1 - beta) mj + beta ma` of the minimum-jerk (`mj = 10 x^3 - 15 x^4 + 6 x^5`)
+/// and minimum-acceleration (`ma = 3 x^2 - 2 x^3`) progress on `[0, 1]`; both are 1/2 at
+/// `x = 1/2`, so `T = 2 (t_50 - t0)` holds for every blend.
 fn blend(x: f64, beta: f64) -> f64 {
     let x = x.clamp(0.0, 1.0);
     (1.0 - beta) * min_jerk(x) + beta * x * x * (3.0 - 2.0 * x)
@@ -197,6 +235,7 @@ pub(crate) fn speed_offset(speed: &[f64], from: usize, near: f64) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::recording::scenario::{Generator, LabelKind, ScenarioClass, ScenarioSettings};
     use rand::rngs::StdRng;
     use rand::{RngExt, SeedableRng};
     use rand_distr::Normal;
@@ -204,7 +243,7 @@ mod tests {
     #[test]
     fn the_departure_of_a_clean_rise_is_exact_for_every_shape() {
         let t: Vec<f64> = (0..300).map(|i| i as f64 * 0.01).collect();
-        for beta in SHAPES {
+        for beta in SHAPES.into_iter().chain(FRONT_LOADED) {
             for r in [0.6, 1.0, 1.7] {
                 // A profile of duration 0.9 s from 0.537 s, of the blend `beta`, whose
                 // half-way time is where `r` says (the fit's own parametrisation).
@@ -213,10 +252,50 @@ mod tests {
                     .iter()
                     .map(|&x| blend((x - 0.537) / (r * duration), beta))
                     .collect();
-                let t0 = fit_departure(&t, &d, 2).expect("fit");
+                let t0 = fit_departure(&t, &d, 2, 0.0).expect("fit").best;
                 assert!((t0 - 0.537).abs() < 0.0015, "beta {beta} r {r}: {t0}");
             }
         }
+    }
+
+    #[test]
+    fn departures_of_slow_doc_optima_need_the_front_loaded_shapes() {
+        // Slow pointing movements of the scenario corpus, noise-free, sampled at 100 Hz:
+        // optima of the arm DOC whose speed can peak at a quarter of the duration. Errors
+        // of this session (ms): kept -21 -46 -195 -49 -99 -34; best -5 3 -54 -8 -20 -8.
+        let setup = crate::cli::load_setup(None).expect("built-in arm");
+        let sc = ScenarioSettings::class(ScenarioClass::SlowMovements);
+        let g = Generator::new(&setup.arm, &setup.ioc.ipm, &sc).expect("generator");
+        let s = g.session(1_000_004).expect("session");
+        let (mut kept, mut best) = (Vec::new(), Vec::new());
+        for l in s.labels.iter().filter(|l| l.kind == LabelKind::Pointing) {
+            let (q0, q1) = (s.truth_at(l.start - 0.05).0, s.truth_at(l.end + 0.05).0);
+            let u = [q1[0] - q0[0], q1[1] - q0[1]];
+            let norm = u[0] * u[0] + u[1] * u[1];
+            let t: Vec<f64> = (0..)
+                .map(|k| l.start - 0.5 + k as f64 * 0.01)
+                .take_while(|&x| x < l.end)
+                .collect();
+            let d: Vec<f64> = t
+                .iter()
+                .map(|&x| {
+                    let q = s.truth_at(x).0;
+                    ((q[0] - q0[0]) * u[0] + (q[1] - q0[1]) * u[1]) / norm
+                })
+                .collect();
+            let dep = fit_departure(&t, &d, 10, 0.0).expect("fit");
+            kept.push((dep.kept - l.start).abs());
+            best.push((dep.best - l.start).abs());
+        }
+        assert!(best.len() >= 5, "{best:?}");
+        let median = |v: &mut Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        let worst = best.iter().copied().fold(0.0, f64::max);
+        assert!(median(&mut kept) > 0.030, "kept {kept:?}");
+        assert!(median(&mut best) <= 0.010, "best {best:?}");
+        assert!(worst <= 0.060, "best {best:?}");
     }
 
     #[test]
@@ -235,7 +314,7 @@ mod tests {
                 .iter()
                 .map(|&x| blend((x - 0.5) / duration, beta) + noise * rng.sample(normal))
                 .collect();
-            let Some(t0) = fit_departure(&t, &d, 3) else {
+            let Some(t0) = fit_departure(&t, &d, 3, noise * noise).map(|x| x.best) else {
                 panic!("seed {seed}: no fit");
             };
             errors.push((t0 - 0.5).abs());

@@ -294,6 +294,18 @@ impl Segmenter {
         pointing: Option<PointingCheck>,
         out: &mut Vec<Segment>,
     ) {
+        // Published at the best-fitting boundaries (decided at `on..=off`); the final rest
+        // runs on from the published offset.
+        let decided_off = off;
+        let (on, off) = self.published.borrow().bounds(on, off);
+        let rest_after = match rest_after.len() {
+            n if n > 0 && off != decided_off => self
+                .buf
+                .range(off - self.base..=decided_off + n - 1 - self.base)
+                .map(|s| (s.t, s.q))
+                .collect(),
+            _ => rest_after,
+        };
         // The tail of the rest before the onset: from the previous offset on (from the
         // buffer's start when the movement continues an earlier one).
         let lo = if on >= self.floor {
@@ -336,5 +348,6 @@ impl Segmenter {
             pointing,
         });
         self.next_id += 1;
+        self.published.borrow_mut().forget_before(self.base);
     }
 }

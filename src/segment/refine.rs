@@ -1,17 +1,23 @@
 //! Refining a movement's boundaries once it has closed: where exactly it left its first
 //! rest and reached its last one ([`super::boundary`] fits the departure), and where its
 //! final rest ends when the next movement began early.
+//!
+//! Each fitted boundary has two times ([`Departure`]): the segmenter decides (rest before,
+//! continuation, duration, pointing test) on the one its tests were measured on, and
+//! publishes the best fit, which [`Published`] keeps for the segment.
 
-use super::boundary::{fit_departure, last_at_rest, nearest, speed_offset, speed_onset};
+use super::boundary::{fit_departure, last_at_rest, nearest, speed_offset, speed_onset, Departure};
 use super::close::Motion;
 use super::segmenter::Segmenter;
+use std::collections::BTreeMap;
 
 /// Progress of the postures `q` (up to the farthest one, last) away from `from`: the
 /// projection on the direction to the first posture at least half as far (noise-weighted)
-/// as the last, scaled to be 0 at `from` and 1/2 at that posture. The direction of the
+/// as the last, scaled to be 0 at `from` and 1/2 at that posture; and the variance of one
+/// sample's progress from joint noise `sigma`. The direction of the
 /// departure, not of the whole movement: joint paths curve (an elbow may first move away
 /// from its final angle), and a projection on the overall direction can sink at the start.
-fn progress(q: &[[f64; 2]], from: [f64; 2], sigma: [f64; 2]) -> Vec<f64> {
+fn progress(q: &[[f64; 2]], from: [f64; 2], sigma: [f64; 2]) -> (Vec<f64>, f64) {
     let last = q.last().map_or(0.0, |p| dist2(*p, from, sigma));
     let half = q
         .iter()
@@ -23,9 +29,12 @@ fn progress(q: &[[f64; 2]], from: [f64; 2], sigma: [f64; 2]) -> Vec<f64> {
         (toward[1] - from[1]) / (sigma[1] * sigma[1]),
     ];
     let norm = 2.0 * ((toward[0] - from[0]) * u[0] + (toward[1] - from[1]) * u[1]);
-    q.iter()
+    let d = q
+        .iter()
         .map(|p| ((p[0] - from[0]) * u[0] + (p[1] - from[1]) * u[1]) / norm)
-        .collect()
+        .collect();
+    // Var(sum_j u_j e_j) / norm^2 with Var(e_j) = sigma_j^2 is (norm / 2) / norm^2.
+    (d, 1.0 / (2.0 * norm))
 }
 
 /// Squared distance of the postures `p` and `from` in noise units.
@@ -58,7 +67,44 @@ pub(super) struct FinalRest {
     pub samples: usize,
 }
 
+/// The published boundary (global index) of each fitted decision boundary, onsets and
+/// offsets apart; a boundary not fitted (clean data, a fallback, a clamp) is its own.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Published {
+    onsets: BTreeMap<usize, usize>,
+    offsets: BTreeMap<usize, usize>,
+}
+
+impl Published {
+    /// The published `(onset, offset)` of a segment decided as `on..=off`: the decided
+    /// ones when the published would not keep the onset before the offset.
+    pub fn bounds(&self, on: usize, off: usize) -> (usize, usize) {
+        let p_on = self.onsets.get(&on).copied().unwrap_or(on);
+        let p_off = self.offsets.get(&off).copied().unwrap_or(off);
+        if p_on < p_off {
+            (p_on, p_off)
+        } else {
+            (on, off)
+        }
+    }
+
+    /// Forgets boundaries before the global index `first` (samples no longer buffered).
+    pub fn forget_before(&mut self, first: usize) {
+        self.onsets = self.onsets.split_off(&first);
+        self.offsets = self.offsets.split_off(&first);
+    }
+}
+
 impl Segmenter {
+    /// Notes `published` as the published boundary of the decided onset (or offset)
+    /// `decided`, and returns that.
+    fn note(&self, onset: bool, (decided, published): (usize, usize)) -> usize {
+        let mut p = self.published.borrow_mut();
+        let map = if onset { &mut p.onsets } else { &mut p.offsets };
+        map.insert(decided, published);
+        decided
+    }
+
     /// Half-width in samples of the smoothing used to locate the rise.
     fn smooth_samples(&self) -> usize {
         let dt = self.sampling_interval().unwrap_or(0.01);
@@ -68,6 +114,11 @@ impl Segmenter {
     /// Refined onset (global index) of a movement whose samples run to `until`; `end_rest`
     /// is the final rest's mean posture when it came to rest.
     pub(super) fn onset(&self, m: &Motion, until: usize, end_rest: Option<[f64; 2]>) -> usize {
+        self.note(true, self.onsets(m, until, end_rest))
+    }
+
+    /// The decided and the published onset (see [`Self::onset`]).
+    fn onsets(&self, m: &Motion, until: usize, end_rest: Option<[f64; 2]>) -> (usize, usize) {
         let lo = self.rest_start(m);
         let (t, q): (Vec<f64>, Vec<[f64; 2]>) = self
             .buf
@@ -85,7 +136,7 @@ impl Segmenter {
                 })
                 .collect();
             if let Some(k) = last_at_rest(&dev, eps) {
-                return lo + k;
+                return (lo + k, lo + k);
             }
         }
         let far = end_rest.map_or_else(
@@ -96,9 +147,9 @@ impl Segmenter {
             },
         );
         if far > 0 {
-            let d = progress(&q[..=far], m.rest_mean, sigma);
-            if let Some(t0) = fit_departure(&t[..=far], &d, self.smooth_samples()) {
-                return lo + nearest(&t, t0);
+            let (d, var) = progress(&q[..=far], m.rest_mean, sigma);
+            if let Some(dep) = fit_departure(&t[..=far], &d, self.smooth_samples(), var) {
+                return indices(dep, |t0| lo + nearest(&t, t0));
             }
         }
         let speed: Vec<f64> = self
@@ -110,7 +161,8 @@ impl Segmenter {
             .settings
             .rest_speed
             .max(self.settings.rest_fraction * m.peak);
-        lo + speed_onset(&speed, speed.len() - 1, near)
+        let on = lo + speed_onset(&speed, speed.len() - 1, near);
+        (on, on)
     }
 
     /// First sample (global index) of the rest before the movement `m`: from the floor (the
@@ -149,11 +201,18 @@ impl Segmenter {
     /// final rest ([`Self::last_away`]).
     pub(super) fn offset(&self, m: &Motion, on: usize, until: usize, rest: &FinalRest) -> usize {
         let away = self.last_away(on, rest.from, rest.mean, rest.samples);
-        self.fitted_offset(m, on, until, rest.mean).max(away)
+        let (decided, published) = self.fitted_offsets(m, on, until, rest.mean);
+        self.note(false, (decided.max(away), published.max(away)))
     }
 
-    /// The offset from the posture alone (see [`Self::offset`]).
-    fn fitted_offset(&self, m: &Motion, on: usize, until: usize, end_rest: [f64; 2]) -> usize {
+    /// The decided and the published offset from the posture alone (see [`Self::offset`]).
+    fn fitted_offsets(
+        &self,
+        m: &Motion,
+        on: usize,
+        until: usize,
+        end_rest: [f64; 2],
+    ) -> (usize, usize) {
         let (t, q): (Vec<f64>, Vec<[f64; 2]>) = self
             .buf
             .range(on - self.base..=until - self.base)
@@ -168,14 +227,14 @@ impl Segmenter {
                 .map(|p| (p[0] - end_rest[0]).abs().max((p[1] - end_rest[1]).abs()))
                 .collect();
             if let Some(k) = last_at_rest(&dev, eps) {
-                return until - k;
+                return (until - k, until - k);
             }
         }
         let far = farthest(&rq, end_rest, sigma);
         if far > 0 {
-            let d = progress(&rq[..=far], end_rest, sigma);
-            if let Some(t0) = fit_departure(&rt[..=far], &d, self.smooth_samples()) {
-                return until - nearest(&rt, t0);
+            let (d, var) = progress(&rq[..=far], end_rest, sigma);
+            if let Some(dep) = fit_departure(&rt[..=far], &d, self.smooth_samples(), var) {
+                return indices(dep, |t0| until - nearest(&rt, t0));
             }
         }
         let from = m
@@ -193,7 +252,7 @@ impl Segmenter {
             .rest_speed
             .max(self.settings.rest_fraction * m.peak);
         let back = speed_offset(&speed, from.saturating_sub(self.smooth_samples()), near);
-        on + back
+        (on + back, on + back)
     }
 
     /// The last sample (global index) in `on..=until` (up to the start of the still run
@@ -239,6 +298,11 @@ impl Segmenter {
         }
         g
     }
+}
+
+/// The global indices `(decided, published)` of a departure (`index` maps a time to one).
+fn indices(dep: Departure, index: impl Fn(f64) -> usize) -> (usize, usize) {
+    (index(dep.kept), index(dep.best))
 }
 
 /// Index of the posture nearest to `p` in noise units.

@@ -4,9 +4,11 @@ use super::close::{Motion, Previous, STOP_RESOLUTION};
 use super::input::{extract, DropReason, Extracted, JointInput};
 use super::movement::{Segment, SegmenterStats};
 use super::noise::{residual, NoiseEstimator};
+use super::refine::Published;
 use super::settings::{SegmenterSettings, SettingsError};
 use super::speed::{line_fit, window_fit, window_speed, Fit, Sample};
 use super::verdict::{posture_test, PointingCheck, PointingTarget, PointingTolerance};
+use std::cell::RefCell;
 use std::collections::VecDeque;
 
 /// What a long still run is ([`Segmenter::creep`]).
@@ -59,6 +61,8 @@ pub struct Segmenter {
     pub(super) noise: NoiseEstimator,
     /// The last movement closed at rest, which the next may continue.
     pub(super) previous: Option<Previous>,
+    /// The published boundary of each fitted decision boundary ([`super::refine`]).
+    pub(super) published: RefCell<Published>,
 }
 
 impl Segmenter {
@@ -95,6 +99,7 @@ impl Segmenter {
             stats: SegmenterStats::default(),
             noise: NoiseEstimator::default(),
             previous: None,
+            published: RefCell::default(),
         })
     }
 
