@@ -47,9 +47,11 @@ impl Segmenter {
             return false;
         }
         let bar = self.target.bar_x;
-        let still = match (start.x_end - bar) * (stop.x_end - bar) < 0.0 {
-            true => CROSSING_STILL_FRACTION * self.settings.still_sigmas,
-            false => self.settings.still_sigmas,
+        let crossed = (start.x_end - bar) * (stop.x_end - bar) < 0.0;
+        let still = if crossed {
+            CROSSING_STILL_FRACTION * self.settings.still_sigmas
+        } else {
+            self.settings.still_sigmas
         };
         !self.paused_nearer(m.detect, from, stop.miss - stop.tolerance, sigma, still)
     }

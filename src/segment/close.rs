@@ -198,12 +198,7 @@ impl Segmenter {
         let (t_on, t_off) = (self.buf[on - self.base].t, self.buf[off - self.base].t);
         let duration = t_off - t_on;
         let rest_before = continued.map_or(measured_rest, |p| p.rest.duration);
-        let rest: Vec<(f64, [f64; 2])> = self
-            .buf
-            .range(off - self.base..=until - self.base)
-            .map(|s| (s.t, s.q))
-            .collect();
-        let rest_q: Vec<[f64; 2]> = rest.iter().map(|r| r.1).collect();
+        let rest_q = self.postures(off, until);
         let tol = self.tolerance();
         let check = pointing_test(&self.target, &rest_q, sigma, &tol);
         let start = self.start_check(&m, sigma);
@@ -247,7 +242,16 @@ impl Segmenter {
             final_samples: rest_q.len(),
             speed_ratio: self.speed_ratio(m.peak, off),
         });
-        self.emit(on, off, &m, verdict, Some(rest_before), rest, check, out);
+        self.emit(
+            on,
+            off,
+            &m,
+            verdict,
+            Some(rest_before),
+            Some(until),
+            check,
+            out,
+        );
         self.floor = off;
         self.floor_t = t_off;
         self.phase = Phase::Rest;
@@ -272,7 +276,7 @@ impl Segmenter {
             &m,
             Verdict::Rejected(reason),
             Some(rest_before),
-            Vec::new(),
+            None,
             None,
             out,
         );
@@ -290,21 +294,20 @@ impl Segmenter {
         m: &Motion,
         verdict: Verdict,
         rest_before: Option<RestPosture>,
-        rest_after: Vec<(f64, [f64; 2])>,
+        rest_until: Option<usize>,
         pointing: Option<PointingCheck>,
         out: &mut Vec<Segment>,
     ) {
-        // Published at the best-fitting boundaries (decided at `on..=off`); the final rest
-        // runs on from the published offset.
-        let decided_off = off;
+        // Published at the best-fitting boundaries (decided at `on..=off`); the final rest,
+        // when it came to rest (up to `rest_until`), runs on from the published offset.
         let (on, off) = self.published.borrow().bounds(on, off);
-        let rest_after = match rest_after.len() {
-            n if n > 0 && off != decided_off => self
+        let (rest_after_t, rest_after_q): (Vec<f64>, Vec<[f64; 2]>) = match rest_until {
+            Some(until) => self
                 .buf
-                .range(off - self.base..=decided_off + n - 1 - self.base)
+                .range(off - self.base..=until - self.base)
                 .map(|s| (s.t, s.q))
-                .collect(),
-            _ => rest_after,
+                .unzip(),
+            None => Default::default(),
         };
         // The tail of the rest before the onset: from the previous offset on (from the
         // buffer's start when the movement continues an earlier one).
@@ -329,7 +332,6 @@ impl Segmenter {
             Verdict::Pointing => self.stats.pointing += 1,
             Verdict::Rejected(_) => self.stats.rejected += 1,
         }
-        let (rest_after_t, rest_after_q) = rest_after.into_iter().unzip();
         out.push(Segment {
             id: self.next_id,
             start: t[0],
