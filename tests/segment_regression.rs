@@ -506,3 +506,47 @@ fn a_movement_that_rested_long_for_its_speed_is_not_continued() {
     let seeds = [15_000_078, 20_000_121, 22_000_258, 23_000_161, 23_000_241];
     nothing_else_accepted(&every_pointing_movement_found(&seeds, 25));
 }
+
+/// A pointing movement whose path first swings the other way (a DOC optimum that draws back
+/// before reaching out) starts where that first swing leaves rest, not where the path
+/// crosses back through the rest posture: bench sessions 10000069 (200 Hz, 0.1 deg),
+/// 12000079 (100 Hz, 0.1 deg) and 18000250 (500 Hz, 0.05 deg), whose onsets came out
+/// 0.65-1.08 s late before, and the pointing movement was missed.
+#[test]
+fn a_movement_that_first_swings_back_starts_with_its_swing() {
+    let runs = every_pointing_movement_found(&[10_000_069, 12_000_079, 18_000_250], 13);
+    nothing_else_accepted(&runs);
+    for (s, d, score) in &runs {
+        for (l, (_, j)) in s.labels.iter().zip(&score.outcomes) {
+            if let (LabelKind::Pointing, Some(j)) = (l.kind, j) {
+                let error = (d[*j].start - l.start).abs();
+                assert!(error < 0.1, "seed {}: onset off by {error:.3} s", s.seed);
+            }
+        }
+    }
+}
+
+/// A return and the pointing movement after it, detected as one and split at the pause,
+/// end where the pointing movement reaches its rest: seen back from the final rest, the
+/// posture turns back at the pause (the return's start on the bar is farther in joint
+/// space), and the fit runs to that turn. Bench session 16000170 (30 Hz, 0.3 deg), whose
+/// offset fell to the slowest sample of the final rest, 0.65 s late, before, and the
+/// pointing movement was missed.
+#[test]
+fn a_pointing_movement_split_from_the_return_before_it_ends_at_its_rest() {
+    nothing_else_accepted(&every_pointing_movement_found(&[16_000_170], 4));
+}
+
+/// A slow pointing movement and the movement after a pause the still test does not resolve
+/// are not given up at `max_duration` while still open: they close as one and are split at
+/// the pause (16000206, 250 Hz, 0.2 deg: a 2.5 s pointing movement and its return after
+/// 0.16 s). A movement continued from the one before is never longer than `max_duration`
+/// together with it (22000166, 30 Hz, 0.3 deg, and 27000206, 100 Hz, 0.2 deg: a slow
+/// movement between two postures off the bar, then a slow pointing movement 0.2 s later,
+/// were continued as one of 4.3-4.4 s). The pointing movement was rejected by the duration
+/// test before, in each.
+#[test]
+fn slow_movements_in_a_row_are_not_lost_to_the_duration_cap() {
+    let runs = every_pointing_movement_found(&[16_000_206, 22_000_166, 27_000_206], 18);
+    nothing_else_accepted(&runs);
+}

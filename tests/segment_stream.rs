@@ -360,10 +360,9 @@ fn short_unrested_long_and_unfinished_movements_are_rejected() {
     for g in &segs {
         eprintln!("{} [{:.2}, {:.2}] {:?}", g.id, g.start, g.end, g.verdict);
     }
-    // The slow movement rejected at max_duration goes on: its remainder is a movement
-    // with no rest before it (the posture detector sees it, where the old absolute speed
-    // threshold did not), rejected by the rest test.
-    assert_eq!(segs.len(), 6);
+    // The slow movement is not given up open at max_duration (only at twice that): it
+    // closes at its end, as one segment, and the duration test rejects it.
+    assert_eq!(segs.len(), 5);
     assert!(
         reason(&segs[0]).contains("below min_duration"),
         "{}",
@@ -385,19 +384,51 @@ fn short_unrested_long_and_unfinished_movements_are_rejected() {
         "{}",
         reason(&segs[3])
     );
+    assert!(segs[3].end - segs[3].start > 5.5, "{:?}", segs[3]);
     assert!(
-        reason(&segs[4]).contains("of rest before the onset"),
+        reason(&segs[4]).contains("stream ended"),
         "{}",
         reason(&segs[4])
     );
-    assert!(
-        reason(&segs[5]).contains("stream ended"),
-        "{}",
-        reason(&segs[5])
-    );
-    assert!((segs[5].end - s.t[cut - 1]).abs() < 1e-12);
-    assert_eq!(seg.stats().rejected, 5);
+    assert!((segs[4].end - s.t[cut - 1]).abs() < 1e-12);
+    assert_eq!(seg.stats().rejected, 4);
     assert_eq!(seg.stats().pointing, 1);
+}
+
+#[test]
+fn a_movement_still_going_after_twice_max_duration_is_given_up_open() {
+    let start = [-1.4, 0.2];
+    let pieces = [
+        Piece::Rest(1.0),
+        Piece::Move {
+            to: on_bar(-0.3, BAR_X),
+            duration: 10.0,
+        },
+        Piece::Rest(1.0),
+    ];
+    let s = stream(start, &pieces, 100.0, 0.0);
+    let mut seg = Segmenter::new(SegmenterSettings::default(), target()).expect("valid");
+    let names = ["shoulder", "elbow"];
+    let mut segs = Vec::new();
+    for (t, q) in s.t.iter().zip(&s.q) {
+        let input = JointInput {
+            t: *t,
+            names: &names,
+            position: q,
+            velocity: &[],
+        };
+        segs.extend(seg.push(&input).expect("valid"));
+    }
+    segs.extend(seg.finish());
+    let first = segs.first().expect("a segment");
+    assert!(
+        reason(first).contains("still going after 8.0")
+            && reason(first).contains("2 x max_duration 4.00 s"),
+        "{}",
+        reason(first)
+    );
+    // Given up while it moves, about 8 s after its detection.
+    assert!(first.end < 1.0 + 9.0, "{:?}", (first.start, first.end));
 }
 
 #[test]

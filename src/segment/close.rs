@@ -182,6 +182,12 @@ impl Segmenter {
                 };
                 measured_rest < st.min_rest
                     || (!p.stopped(measured_rest) && (touching || near_stop()))
+            })
+            // Together no longer than any movement (bench session 27000206: a slow
+            // movement between two postures off the bar and the slow pointing movement
+            // after a 0.22 s pause were one detection of 4.4 s, rejected).
+            .filter(|p| {
+                self.buf[off - self.base].t - self.buf[p.on - self.base].t <= st.max_duration
             });
         let (on, m) = match continued {
             Some(p) => (

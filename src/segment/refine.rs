@@ -37,6 +37,46 @@ fn progress(q: &[[f64; 2]], from: [f64; 2], sigma: [f64; 2]) -> (Vec<f64>, f64) 
     (d, 1.0 / (2.0 * norm))
 }
 
+/// The progress of the departure `q` (up to the farthest posture, last) from `from`
+/// ([`progress`]), with the index of the posture it runs to. A path that is not one
+/// departure is cut to its first one, when its progress goes beyond its noise
+/// ([`SINK_SIGMAS`]) the wrong way:
+/// - below the start: the path first went the other way (a DOC optimum that swings back
+///   before reaching out, an overshoot seen from the final rest), and the departure is
+///   that first swing, up to its extreme;
+/// - back down after a maximum: the path turned back (a return and the pointing movement
+///   after it, seen from the final rest, whose start on the bar is farther in joint space
+///   than the pause between them), and the departure runs to that maximum.
+fn departure(q: &[[f64; 2]], from: [f64; 2], sigma: [f64; 2]) -> (usize, Vec<f64>, f64) {
+    let mut far = q.len() - 1;
+    loop {
+        let (d, var) = progress(&q[..=far], from, sigma);
+        let beyond = SINK_SIGMAS * var.sqrt();
+        let by = |a: &(usize, &f64), b: &(usize, &f64)| a.1.total_cmp(b.1);
+        let low = d
+            .iter()
+            .enumerate()
+            .min_by(by)
+            .map_or((0, 0.0), |(i, &v)| (i, v));
+        let high = d
+            .iter()
+            .enumerate()
+            .max_by(by)
+            .map_or((0, 0.0), |(i, &v)| (i, v));
+        if low.0 > 0 && low.0 < far && low.1 < -beyond {
+            far = low.0;
+        } else if high.0 > 0 && high.0 < far && high.1 - d[far] > beyond {
+            far = high.0;
+        } else {
+            return (far, d, var);
+        }
+    }
+}
+
+/// A progress this many of its noise standard deviations below the start is a path that
+/// first went the other way ([`departure`]).
+const SINK_SIGMAS: f64 = 6.0;
+
 /// Squared distance of the postures `p` and `from` in noise units.
 fn dist2(p: [f64; 2], from: [f64; 2], sigma: [f64; 2]) -> f64 {
     ((p[0] - from[0]) / sigma[0]).powi(2) + ((p[1] - from[1]) / sigma[1]).powi(2)
@@ -147,7 +187,7 @@ impl Segmenter {
             },
         );
         if far > 0 {
-            let (d, var) = progress(&q[..=far], m.rest_mean, sigma);
+            let (far, d, var) = departure(&q[..=far], m.rest_mean, sigma);
             if let Some(dep) = fit_departure(&t[..=far], &d, self.smooth_samples(), var) {
                 return indices(dep, |t0| lo + nearest(&t, t0));
             }
@@ -232,7 +272,7 @@ impl Segmenter {
         }
         let far = farthest(&rq, end_rest, sigma);
         if far > 0 {
-            let (d, var) = progress(&rq[..=far], end_rest, sigma);
+            let (far, d, var) = departure(&rq[..=far], end_rest, sigma);
             if let Some(dep) = fit_departure(&rt[..=far], &d, self.smooth_samples(), var) {
                 return indices(dep, |t0| until - nearest(&rt, t0));
             }
@@ -311,4 +351,70 @@ fn nearest_posture(q: &[[f64; 2]], p: [f64; 2], sigma: [f64; 2]) -> usize {
     (0..q.len())
         .min_by(|&a, &b| dist(a).total_cmp(&dist(b)))
         .unwrap_or(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Minimum-jerk progress on [0, 1].
+    fn mj(x: f64) -> f64 {
+        let x = x.clamp(0.0, 1.0);
+        x * x * x * (10.0 + x * (6.0 * x - 15.0))
+    }
+
+    /// Postures along `path(s)` for `s` = minimum-jerk progress over 101 samples.
+    fn along(path: impl Fn(f64) -> [f64; 2]) -> Vec<[f64; 2]> {
+        (0..=100).map(|i| path(mj(i as f64 / 100.0))).collect()
+    }
+
+    const SIGMA: [f64; 2] = [1e-3; 2];
+
+    #[test]
+    fn a_straight_departure_runs_to_its_farthest_posture() {
+        let q = along(|s| [0.2 * s, -0.1 * s]);
+        let (far, d, _) = departure(&q, [0.0, 0.0], SIGMA);
+        assert_eq!(far, 100);
+        assert!(d.windows(2).all(|w| w[1] >= w[0] - 1e-12), "{d:?}");
+    }
+
+    #[test]
+    fn a_countermovement_is_cut_at_the_extreme_of_its_first_swing() {
+        // The elbow first swings back by 0.04 rad (to s = 0.2), then on to -0.16 rad (the
+        // shape of bench session 18000250): the departure is the first swing.
+        let q = along(|s| {
+            let elbow = if s < 0.2 {
+                0.2 * s
+            } else {
+                0.04 - 0.25 * (s - 0.2)
+            };
+            [0.05 * s, elbow]
+        });
+        let (far, d, var) = departure(&q, [0.0, 0.0], SIGMA);
+        let swing = (0..q.len())
+            .max_by(|&a, &b| q[a][1].total_cmp(&q[b][1]))
+            .expect("the swing's extreme");
+        assert!(far.abs_diff(swing) <= 1, "far {far}, swing extreme {swing}");
+        let low = d.iter().copied().fold(f64::INFINITY, f64::min);
+        assert!(low > -6.0 * var.sqrt(), "still sinks: {low}");
+    }
+
+    #[test]
+    fn a_path_that_turns_back_is_cut_at_its_turn() {
+        // Out to (0.1, 0.1) and back towards the start, ending at (0.15, -0.15): farther
+        // from the start in joint space than the turn, as the start of a return is from
+        // the end of the pointing movement after it.
+        let q = along(|s| {
+            if s < 0.5 {
+                [0.2 * s, 0.2 * s]
+            } else {
+                [0.1 + 0.1 * (s - 0.5), 0.1 - 0.5 * (s - 0.5)]
+            }
+        });
+        let (far, _, _) = departure(&q, [0.0, 0.0], SIGMA);
+        let turn = (0..q.len())
+            .max_by(|&a, &b| q[a][1].total_cmp(&q[b][1]))
+            .expect("turn");
+        assert!(far.abs_diff(turn) <= 2, "far {far}, turn {turn}");
+    }
 }

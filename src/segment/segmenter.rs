@@ -11,6 +11,12 @@ use super::verdict::{posture_test, PointingCheck, PointingTarget, PointingTolera
 use std::cell::RefCell;
 use std::collections::VecDeque;
 
+/// A movement still open this many times `max_duration` after its detection is rejected
+/// without a close (bench session 16000206: a slow pointing movement of 2.5 s and its
+/// return after a pause of 0.16 s the still test could not resolve were given up at 4 s,
+/// before the close that splits them at the pause).
+const OPEN_DURATION_FACTOR: f64 = 2.0;
+
 /// What a long still run is ([`Segmenter::creep`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Creep {
@@ -453,10 +459,15 @@ impl Segmenter {
                     (false, _) => m.end_still_run(),
                 }
                 self.phase = Phase::Moving(m);
+                // Given up open only after OPEN_DURATION_FACTOR x max_duration: a movement
+                // and the one after it, with a pause between that the still test did not
+                // resolve (a slow pointing movement and its return), close as one and are
+                // split at that pause; the duration test then applies to each.
                 let t_detect = self.buf[m.detect - self.base].t;
-                if t - t_detect > self.settings.max_duration {
+                if t - t_detect > OPEN_DURATION_FACTOR * self.settings.max_duration {
                     let reason = format!(
-                        "duration test: movement longer than max_duration {:.2} s",
+                        "duration test: movement still going after {:.2} s ({OPEN_DURATION_FACTOR} x max_duration {:.2} s)",
+                        t - t_detect,
                         self.settings.max_duration
                     );
                     self.reject_open(m, g, reason, out);

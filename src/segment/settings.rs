@@ -84,7 +84,9 @@ pub struct SegmenterSettings {
     pub min_rest: f64,
     /// Floor: shorter movements are rejected (s).
     pub min_duration: f64,
-    /// Cap: longer movements are rejected (and bound the memory used) (s).
+    /// Cap: longer movements are rejected (s). A movement still open after twice this is
+    /// rejected without waiting for its end (which bounds the memory used); until then it
+    /// may still close as two movements split at a pause, each tested against this cap.
     pub max_duration: f64,
     /// A larger jump between two samples restarts the segmenter (s).
     pub max_gap: f64,
