@@ -49,33 +49,38 @@ fn regression(class: ScenarioClass, count: u64) {
     }
 }
 
+/// Sessions per class test: about 200 pointing movements, as the class runs of `rioc bench
+/// segment --class C --sessions 40`. Three sessions (15-17 movements) left the median
+/// boundary error to a few movements: the velocities class read 38 ms on sessions 1-3 and
+/// 19.6 ms on the 40 of the bench.
+const CLASS_SESSIONS: u64 = 40;
+
 macro_rules! class_tests {
     ($($(#[$attr:meta])* $name:ident => $class:ident;)*) => {$(
         $(#[$attr])*
         #[test]
         fn $name() {
-            regression(ScenarioClass::$class, 3);
+            regression(ScenarioClass::$class, CLASS_SESSIONS);
         }
     )*};
 }
 
 class_tests! {
     class_baseline => Baseline;
-    #[ignore = "issue 7 open: median onset error 48 ms > 30 ms on 3 sessions (recall 1.00)"]
+    #[ignore = "issue 7 open: median onset error 45 ms > 30 ms over 40 sessions (recall 1.00)"]
     class_small_movements => SmallMovements;
     class_large_movements => LargeMovements;
-    #[ignore = "issue 7 open: median offset error 36 ms > 30 ms on 3 sessions (recall 1.00)"]
+    #[ignore = "issue 7 open: median offset error 42 ms > 30 ms over 40 sessions (recall 1.00)"]
     class_slow_movements => SlowMovements;
     class_fast_movements => FastMovements;
-    #[ignore = "issue 7 open: median onset error 43 ms > 30 ms on 3 sessions (recall 1.00)"]
+    #[ignore = "issue 7 open: median onset error 64 ms > 30 ms over 40 sessions (recall 1.00)"]
     class_starts_near_the_bar => StartsNearTheBar;
-    #[ignore = "issue 7 open: median onset error 67 ms > 30 ms on 3 sessions (recall 1.00)"]
+    #[ignore = "issue 7 open: 2 of 206 pointing movements missed, 2 false acceptances over 40 sessions"]
     class_returns_near_the_bar => ReturnsNearTheBar;
     class_short_pauses => ShortPauses;
-    #[ignore = "issue 7 open: median offset error 33 ms > 30 ms on 3 sessions (30 Hz)"]
+    #[ignore = "issue 7 open: median onset error 33 ms > 30 ms over 40 sessions (30 Hz)"]
     class_low_rate => LowRate;
     class_high_rate => HighRate;
-    #[ignore = "issue 7 open: median offset error 38 ms > 30 ms on 3 sessions"]
     class_velocities => Velocities;
     class_drift_and_long_rests => DriftAndLongRests;
     class_other_arm => OtherArm;
