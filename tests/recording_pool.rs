@@ -38,24 +38,11 @@ fn pooling_the_true_windows_recovers_the_person() {
     let settings = IocSettings::default();
     let rest = truth.scenario.rest_before;
     let mut members = Vec::new();
-    let rep: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string("/tmp/r.json").unwrap()).unwrap();
-    let mode = std::env::var("MODE").unwrap_or_default();
     for m in truth
         .movements
         .iter()
         .filter(|m| m.kind == MovementKind::Pointing)
     {
-        let seg = &rep["segments"][m.id as usize];
-        let (ds, de) = (seg["start"].as_f64().unwrap(), seg["end"].as_f64().unwrap());
-        let mut m = m.clone();
-        if mode.contains('s') {
-            m.start = ds;
-        }
-        if mode.contains('e') {
-            m.end = de;
-        }
-        let m = &m;
         let pick = |a: f64, b: f64| -> Vec<usize> {
             (0..rec.t.len())
                 .filter(|&k| rec.t[k] >= a - 1e-9 && rec.t[k] <= b + 1e-9)
