@@ -8,7 +8,7 @@ use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rand_distr::Normal;
 use rioc::segment::{JointInput, PointingTarget, Segment, Segmenter, SegmenterSettings, Verdict};
-use segment_support::{fingertip_x, on_bar, BAR_X, L1, L2};
+use segment_support::{feed, fingertip_x, on_bar, BAR_X, L1, L2};
 
 /// One movement of a session: times (s), postures, whether it ends on the bar.
 #[derive(Debug, Clone, Copy)]
@@ -129,19 +129,7 @@ fn run(s: &Session, settings: &SegmenterSettings) -> Vec<Segment> {
         bar_x: BAR_X,
     };
     let mut seg = Segmenter::new(settings.clone(), target).expect("valid settings");
-    let names = ["shoulder", "elbow"];
-    let mut out = Vec::new();
-    for (t, q) in s.t.iter().zip(&s.q) {
-        let input = JointInput {
-            t: *t,
-            names: &names,
-            position: q,
-            velocity: &[],
-        };
-        out.extend(seg.push(&input).expect("valid sample"));
-    }
-    out.extend(seg.finish());
-    out
+    feed(&mut seg, &s.t, &s.q)
 }
 
 #[derive(Debug, Default)]

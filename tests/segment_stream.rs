@@ -345,18 +345,7 @@ fn short_unrested_long_and_unfinished_movements_are_rejected() {
         ..SegmenterSettings::default()
     };
     let mut seg = Segmenter::new(settings, target()).expect("valid");
-    let names = ["shoulder", "elbow"];
-    let mut segs = Vec::new();
-    for (t, q) in s.t.iter().zip(&s.q) {
-        let input = JointInput {
-            t: *t,
-            names: &names,
-            position: q,
-            velocity: &[],
-        };
-        segs.extend(seg.push(&input).expect("valid"));
-    }
-    segs.extend(seg.finish());
+    let segs = feed(&mut seg, &s.t, &s.q);
     for g in &segs {
         eprintln!("{} [{:.2}, {:.2}] {:?}", g.id, g.start, g.end, g.verdict);
     }
@@ -408,18 +397,7 @@ fn a_movement_still_going_after_twice_max_duration_is_given_up_open() {
     ];
     let s = stream(start, &pieces, 100.0, 0.0);
     let mut seg = Segmenter::new(SegmenterSettings::default(), target()).expect("valid");
-    let names = ["shoulder", "elbow"];
-    let mut segs = Vec::new();
-    for (t, q) in s.t.iter().zip(&s.q) {
-        let input = JointInput {
-            t: *t,
-            names: &names,
-            position: q,
-            velocity: &[],
-        };
-        segs.extend(seg.push(&input).expect("valid"));
-    }
-    segs.extend(seg.finish());
+    let segs = feed(&mut seg, &s.t, &s.q);
     let first = segs.first().expect("a segment");
     assert!(
         reason(first).contains("still going after 8.0")

@@ -12,9 +12,10 @@ use std::cell::RefCell;
 use std::collections::VecDeque;
 
 /// A movement still open this many times `max_duration` after its detection is rejected
-/// without a close (bench session 16000206: a slow pointing movement of 2.5 s and its
-/// return after a pause of 0.16 s the still test could not resolve were given up at 4 s,
-/// before the close that splits them at the pause).
+/// without a close, so that a movement and the one after it, with a pause between that the
+/// still test did not resolve, can still close as one and be split at that pause (bench
+/// session 16000206: a slow pointing movement of 2.5 s and its return 0.16 s later were
+/// given up at 4 s before).
 const OPEN_DURATION_FACTOR: f64 = 2.0;
 
 /// What a long still run is ([`Segmenter::creep`]).
@@ -459,10 +460,7 @@ impl Segmenter {
                     (false, _) => m.end_still_run(),
                 }
                 self.phase = Phase::Moving(m);
-                // Given up open only after OPEN_DURATION_FACTOR x max_duration: a movement
-                // and the one after it, with a pause between that the still test did not
-                // resolve (a slow pointing movement and its return), close as one and are
-                // split at that pause; the duration test then applies to each.
+                // Closed segments are held to max_duration by the duration test.
                 let t_detect = self.buf[m.detect - self.base].t;
                 if t - t_detect > OPEN_DURATION_FACTOR * self.settings.max_duration {
                     let reason = format!(

@@ -131,3 +131,25 @@ pub fn session() -> Stream {
     }
     stream(starts[0], &pieces, 100.0, 12.5)
 }
+
+/// Feeds the samples `t`, `q` (joints "shoulder", "elbow", no velocities) to `seg`, then
+/// ends the stream: every segment it emitted, in order.
+pub fn feed(
+    seg: &mut rioc::segment::Segmenter,
+    t: &[f64],
+    q: &[[f64; 2]],
+) -> Vec<rioc::segment::Segment> {
+    let names = ["shoulder", "elbow"];
+    let mut out = Vec::new();
+    for (t, q) in t.iter().zip(q) {
+        let input = rioc::segment::JointInput {
+            t: *t,
+            names: &names,
+            position: q,
+            velocity: &[],
+        };
+        out.extend(seg.push(&input).expect("valid sample"));
+    }
+    out.extend(seg.finish());
+    out
+}
