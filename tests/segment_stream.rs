@@ -396,8 +396,7 @@ fn a_movement_still_going_after_twice_max_duration_is_given_up_open() {
         Piece::Rest(1.0),
     ];
     let s = stream(start, &pieces, 100.0, 0.0);
-    let mut seg = Segmenter::new(SegmenterSettings::default(), target()).expect("valid");
-    let segs = feed(&mut seg, &s.t, &s.q);
+    let segs = run(&s);
     let first = segs.first().expect("a segment");
     assert!(
         reason(first).contains("still going after 8.0")

@@ -16,7 +16,7 @@
 pub(crate) const FIT_UP_TO: f64 = 0.5;
 
 /// Minimum-jerk progress `10 x^3 - 15 x^4 + 6 x^5` on `[0, 1]`, 0 before and 1 after.
-fn min_jerk(x: f64) -> f64 {
+pub(crate) fn min_jerk(x: f64) -> f64 {
     let x = x.clamp(0.0, 1.0);
     x * x * x * (10.0 + x * (6.0 * x - 15.0))
 }

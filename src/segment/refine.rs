@@ -355,17 +355,14 @@ fn nearest_posture(q: &[[f64; 2]], p: [f64; 2], sigma: [f64; 2]) -> usize {
 
 #[cfg(test)]
 mod tests {
+    use super::super::boundary::min_jerk;
     use super::*;
-
-    /// Minimum-jerk progress on [0, 1].
-    fn mj(x: f64) -> f64 {
-        let x = x.clamp(0.0, 1.0);
-        x * x * x * (10.0 + x * (6.0 * x - 15.0))
-    }
 
     /// Postures along `path(s)` for `s` = minimum-jerk progress over 101 samples.
     fn along(path: impl Fn(f64) -> [f64; 2]) -> Vec<[f64; 2]> {
-        (0..=100).map(|i| path(mj(i as f64 / 100.0))).collect()
+        (0..=100)
+            .map(|i| path(min_jerk(i as f64 / 100.0)))
+            .collect()
     }
 
     const SIGMA: [f64; 2] = [1e-3; 2];
