@@ -36,7 +36,7 @@ rioc:
                                   # the new movement continues the previous one if that one neither started nor ended on the bar
                                   # and peaked at most 12x the speed the still test resolves (a fast movement seen still has stopped)
       min_duration: 0.2           # floor: shorter movements are rejected [s]
-      max_duration: 4.0           # cap: longer movements are rejected [s]
+      max_duration: 4.0           # cap: longer movements are rejected; one still open after 2x this is given up [s]
       max_gap: 0.25               # a larger gap in the stream restarts segmentation [s]
       pointing_factor: 4.0        # pointing: final rest's mean fingertip x within this x its std of bar_x,
       pointing_floor: 0.003       # ... floored at this [m]
