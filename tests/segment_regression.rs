@@ -350,6 +350,16 @@ fn a_slow_movement_closed_without_a_rest_is_continued() {
     nothing_else_accepted(&every_pointing_movement_found(&[3_000_197, 3_000_205], 8));
 }
 
+/// A slow movement whose slow end the still test took for rest is continued by the rest of
+/// it when the posture moved in the gap (the drift test) and that starts within 0.5 s: the
+/// bench sessions 7000162 (100 Hz, 0.3 deg, a DOC movement creeping to the bar at
+/// 0.05-0.07 rad/s, 0.42 s gap) and 10000226 (50 Hz, 0.3 deg, 0.44 s gap), where the
+/// pointing movement was rejected in two parts before (the gap was over 0.4 s).
+#[test]
+fn a_slow_movement_that_crept_across_a_long_gap_is_continued() {
+    nothing_else_accepted(&every_pointing_movement_found(&[7_000_162, 10_000_226], 10));
+}
+
 /// Asserts that no detection of `runs` is accepted that matches no pointing movement.
 fn nothing_else_accepted(runs: &[(Session, Vec<Detection>, SessionScore)]) {
     for (s, d, score) in runs {

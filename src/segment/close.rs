@@ -65,9 +65,18 @@ impl Previous {
 }
 
 /// A movement starting less than this after the previous one's offset (s) continues it
-/// when that one never settled and the posture moved in between (see
+/// when that one never settled and its final rest was its offset sample alone (see
 /// [`Segmenter::conclude`]).
 const CONTINUATION_GAP: f64 = 0.4;
+
+/// A movement starting less than this after the previous one's offset (s) continues it
+/// when that one never settled and the posture moved in between (the drift test: a line
+/// through the gap beyond `still_sigmas`): the slow end of a slow movement that the still
+/// test took for rest. On the scenario corpus (seeds 1-30, 200 sessions each, every noise
+/// level) the 29 drifting gaps of 0.4-0.5 s that were not continued (the limit was 0.4 s)
+/// were all inside one movement; from 0.52 s on, drifting gaps were also between two
+/// movements.
+const DRIFT_GAP: f64 = 0.5;
 
 /// A movement starting less than this after the previous one's offset (s) continues it
 /// when that one never settled: half the shortest pause between two movements the
@@ -157,9 +166,10 @@ impl Segmenter {
         // it was), the refined onset is the previous offset (or the sample after) or less
         // than `min_rest` after it, or the previous one was never seen still for
         // `offset_hold + rest_window` (the slow end of a slow movement reads as still) and
-        // the onset is less than NEAR_STOP_GAP after it, or less than CONTINUATION_GAP after
-        // it and either the posture moved in the gap or the previous one's final rest was its
-        // offset sample alone. A return (from the bar) is never continued.
+        // the onset is less than NEAR_STOP_GAP after it, less than CONTINUATION_GAP after it
+        // and the previous one's final rest was its offset sample alone, or less than
+        // DRIFT_GAP after it and the posture moved in the gap. A return (from the bar) is
+        // never continued.
         let gap = self.buf[on - self.base].t - self.floor_t;
         let sigma = self.sigma().unwrap_or([0.0; 2]);
         let st = &self.settings;
@@ -177,8 +187,8 @@ impl Segmenter {
                 let near_stop = || {
                     p.settled < st.offset_hold + st.rest_window
                         && (gap < NEAR_STOP_GAP
-                            || (gap < CONTINUATION_GAP
-                                && (p.final_samples < 2 || self.drifts(self.floor, on))))
+                            || (gap < CONTINUATION_GAP && p.final_samples < 2)
+                            || (gap < DRIFT_GAP && self.drifts(self.floor, on)))
                 };
                 measured_rest < st.min_rest
                     || (!p.stopped(measured_rest) && (touching || near_stop()))
