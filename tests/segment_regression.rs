@@ -360,6 +360,31 @@ fn a_slow_movement_that_crept_across_a_long_gap_is_continued() {
     nothing_else_accepted(&every_pointing_movement_found(&[7_000_162, 10_000_226], 10));
 }
 
+/// Early in the still run of a movement fast for the noise, samples whose slopes are within
+/// 1.5 x `still_sigmas` stay in the run: the bench sessions 5000124 (100 Hz, 0.1 deg),
+/// 28000239 (500 Hz, 0.05 deg), 30000252 (250 Hz, 0.1 deg) and 30000263 (30 Hz, 0.05 deg),
+/// where the 0.16-0.27 s pause after a fast movement broke into still runs too short to
+/// close, and the movements on both sides were one detection: a pointing movement missed
+/// (merged with the "other" movement before it, or with two returns), and in 30000263 a
+/// return accepted.
+#[test]
+fn a_pause_after_a_fast_movement_outlasts_a_few_noisy_samples() {
+    let runs = every_pointing_movement_found(&[5_000_124, 28_000_239, 30_000_252, 30_000_263], 24);
+    nothing_else_accepted(&runs);
+    for (s, _, score) in &runs {
+        for (l, outcome) in scored(s, score, LabelKind::Return) {
+            assert_ne!(
+                outcome,
+                Outcome::Pointing,
+                "seed {}: return {:.2}-{:.2} s accepted",
+                s.seed,
+                l.start,
+                l.end
+            );
+        }
+    }
+}
+
 /// Asserts that no detection of `runs` is accepted that matches no pointing movement.
 fn nothing_else_accepted(runs: &[(Session, Vec<Detection>, SessionScore)]) {
     for (s, d, score) in runs {

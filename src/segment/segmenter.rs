@@ -18,6 +18,21 @@ use std::collections::VecDeque;
 /// given up at 4 s before).
 const OPEN_DURATION_FACTOR: f64 = 2.0;
 
+/// Early in the still run of a movement fast for the noise (peak speed above
+/// `STOP_RESOLUTION` times the speed the still test resolves), before the run has held
+/// `offset_hold`, a sample stays in the run while its slopes are within this many times
+/// `still_sigmas`: a 3-sigma test on every sample of a pause lets some through, at 500 Hz
+/// several in a row, which the one let-through non-still sample does not cover (bench
+/// session 28000239, 0.05 deg: a return, a 0.21 s pause, a fast pointing movement, a 0.19 s
+/// pause and the next return were one detection). Such a movement's own motion is far
+/// beyond 1.5 times the resolution. Once the run has held `offset_hold` the test is
+/// `still_sigmas` again, so the slow start of the next movement still ends it: over the
+/// whole run, 3 of the 6000 sessions of seeds 1-30 lost a small slow pointing movement
+/// after a fast return. On those seeds the early allowance mended 4 failing sessions
+/// (5000124, 28000239, 30000252, 30000263) and broke 1 (2000089, a slow DOC end at 250 Hz
+/// cut 1.9 cm from the bar).
+const STILL_RUN_HYSTERESIS: f64 = 1.5;
+
 /// What a long still run is ([`Segmenter::creep`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Creep {
@@ -395,7 +410,6 @@ impl Segmenter {
             }
             Phase::Moving(mut m) => {
                 m.peak = m.peak.max(speed);
-                let still = self.is_still(j, &fit, speed, m.peak);
                 // How long the still run has held: its samples' span, and for a movement fast
                 // for the noise (which stops when it is seen still) one sampling interval
                 // more, the time its samples stand for (at 30 Hz, 3 still samples hold a
@@ -407,6 +421,18 @@ impl Segmenter {
                         false => span,
                     }
                 };
+                // Early in the still run of a movement fast for the noise (before the run has
+                // held `offset_hold`) the still test allows STILL_RUN_HYSTERESIS times
+                // `still_sigmas`.
+                let early = self.fast(m.peak, g)
+                    && m.still_since.is_some_and(|since| {
+                        held(since, self.buf[j - 1].t) < self.settings.offset_hold
+                    });
+                let sigmas = match early {
+                    true => STILL_RUN_HYSTERESIS * self.settings.still_sigmas,
+                    false => self.settings.still_sigmas,
+                };
+                let still = self.is_still(j, &fit, speed, m.peak, sigmas);
                 match (still, m.still_since) {
                     // Came to rest and has stayed long enough for the final rest to be
                     // measured (`offset_hold + rest_window`): close.
@@ -474,16 +500,17 @@ impl Segmenter {
         }
     }
 
-    /// Still: below the `offset_speed` cap and, on every joint, a slope within
-    /// `still_sigmas` of the noise on the centred window and on a trailing window whose
-    /// length makes the slope's noise a tenth of the movement's peak speed (capped by
-    /// `settle_window`), so that the slow end of a slow movement is not taken as rest.
-    fn is_still(&self, j: usize, fit: &Fit, speed: f64, peak: f64) -> bool {
+    /// Still: below the `offset_speed` cap and, on every joint, a slope within `sigmas`
+    /// standard deviations of the noise (`still_sigmas`, or more early in a still run) on
+    /// the centred window and on a trailing window whose length makes the slope's noise a
+    /// tenth of the movement's peak speed (capped by `settle_window`), so that the slow end
+    /// of a slow movement is not taken as rest.
+    fn is_still(&self, j: usize, fit: &Fit, speed: f64, peak: f64, sigmas: f64) -> bool {
         let Some(sigma) = self.sigma() else {
             return false;
         };
         let st = &self.settings;
-        if speed >= st.offset_speed || fit.slope_sigmas(sigma) >= st.still_sigmas {
+        if speed >= st.offset_speed || fit.slope_sigmas(sigma) >= sigmas {
             return false;
         }
         let dt = self.dt.unwrap_or(0.01);
@@ -499,7 +526,7 @@ impl Segmenter {
         if j - lo < 2 {
             return true;
         }
-        line_fit(&self.buf, lo, j, tj).slope_sigmas(sigma) < st.still_sigmas
+        line_fit(&self.buf, lo, j, tj).slope_sigmas(sigma) < sigmas
     }
 
     /// Whether the still run `from..=to` is a rest: it creeps when the means of its first
