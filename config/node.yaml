@@ -25,14 +25,15 @@ rioc:
       offset_speed: 0.45          # cap: not at rest while the smoothed speed is above this [rad/s]
       offset_hold: 0.075          # a movement ends after this long at rest [s] (30 Hz: 150 ms pauses; a movement fast
                                   # for the noise also counts one sampling interval: 3 still samples at 30 Hz,
-                                  # and its still run outlasts one non-still sample)
+                                  # and, until it has held this long, its still run outlasts one non-still sample
+                                  # and keeps samples within 1.5x still_sigmas)
       creep_sigmas: 4.0           # the final rest must not creep: its first and last thirds differ by < this many noise sd
       rest_speed: 0.03            # fallback refinement: "near zero" speed floor [rad/s] ...
       rest_fraction: 0.03         # ... or this fraction of the peak speed, if larger
       precise_rest_noise: 0.001   # clean angles (3 noise std below this): boundaries exact on the angles [rad]
       noise_floor_deg: 0.01       # floor of the measured noise used by the tests [deg]
       min_rest: 0.05              # floor: rest required before an onset [s] (after a movement that came to rest, its still time counts);
-                                  # with less, or within 0.4 s while the previous one never settled and the posture moved in between (or its final rest was one sample),
+                                  # with less, or while the previous one never settled within 0.5 s with the posture moving in between (0.4 s if its final rest was one sample),
                                   # the new movement continues the previous one if that one neither started nor ended on the bar
                                   # and peaked at most 12x the speed the still test resolves (a fast movement seen still has stopped)
       min_duration: 0.2           # floor: shorter movements are rejected [s]

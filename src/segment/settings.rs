@@ -50,7 +50,8 @@ pub struct SegmenterSettings {
     /// A movement ends after this long at rest (s): the span of its still samples, plus
     /// one sampling interval for a movement fast for the noise (peak speed more than 12
     /// times the speed the still test resolves), which stops when it is seen still; such a
-    /// movement's still run also outlasts one non-still sample before it has held this long.
+    /// movement's still run also outlasts one non-still sample, and keeps samples with slopes
+    /// within 1.5 x `still_sigmas`, before it has held this long.
     pub offset_hold: f64,
     /// The final rest must not creep: the mean postures of the first and last thirds of the
     /// still run before closing differ by at most this many standard deviations on every
@@ -72,8 +73,9 @@ pub struct SegmenterSettings {
     /// onset, or, after a movement that came to rest, at least how long that one was seen
     /// still. A movement with less rest before it, or, while the previous one was never seen
     /// still for `offset_hold + rest_window` (the slow end of a slow movement reads as
-    /// still), starting within 75 ms of its offset or within 0.4 s with the posture moving
-    /// in between or with a final rest of the offset sample alone (it never came to rest),
+    /// still), starting within 75 ms of its offset, within 0.5 s with the posture moving in
+    /// between, or within 0.4 s with a final rest of the offset sample alone (it never came
+    /// to rest),
     /// continues the previous one when that one neither started nor ended on
     /// the bar and was slow for the noise (peak speed at most 12 times the speed the still
     /// test resolves: a fast movement seen still has stopped), a slow movement that nearly
