@@ -319,10 +319,18 @@ fn every_pointing_movement_found(
 /// (5.4 / 11.8 cm; in 12000131 the pointing movement first swings farther out, fast).
 #[test]
 fn a_return_ending_off_the_bar_is_not_accepted_at_high_noise() {
+    let runs = bench_sessions(&[1_000_062, 2_000_161, 3_000_140, 12_000_131]);
+    let returns = no_return_accepted(&runs, 0.015);
+    assert!(returns >= 16, "only {returns} returns in the 4 sessions");
+}
+
+/// Asserts that no scored return of `runs` ending at least `from_bar` (m) from the bar is
+/// accepted; the number of such returns.
+fn no_return_accepted(runs: &[(Session, Vec<Detection>, SessionScore)], from_bar: f64) -> usize {
     let mut returns = 0;
-    for (s, _, score) in bench_sessions(&[1_000_062, 2_000_161, 3_000_140, 12_000_131]) {
-        for (l, outcome) in scored(&s, &score, LabelKind::Return) {
-            if l.end_offset_m.abs() < 0.015 {
+    for (s, _, score) in runs {
+        for (l, outcome) in scored(s, score, LabelKind::Return) {
+            if l.end_offset_m.abs() < from_bar {
                 continue;
             }
             returns += 1;
@@ -337,7 +345,7 @@ fn a_return_ending_off_the_bar_is_not_accepted_at_high_noise() {
             );
         }
     }
-    assert!(returns >= 16, "only {returns} returns in the 4 sessions");
+    returns
 }
 
 /// A slow movement that nearly stops on its way and was closed there with a final rest of
@@ -371,18 +379,7 @@ fn a_slow_movement_that_crept_across_a_long_gap_is_continued() {
 fn a_pause_after_a_fast_movement_outlasts_a_few_noisy_samples() {
     let runs = every_pointing_movement_found(&[5_000_124, 28_000_239, 30_000_252, 30_000_263], 24);
     nothing_else_accepted(&runs);
-    for (s, _, score) in &runs {
-        for (l, outcome) in scored(s, score, LabelKind::Return) {
-            assert_ne!(
-                outcome,
-                Outcome::Pointing,
-                "seed {}: return {:.2}-{:.2} s accepted",
-                s.seed,
-                l.start,
-                l.end
-            );
-        }
-    }
+    no_return_accepted(&runs, 0.0);
 }
 
 /// Asserts that no detection of `runs` is accepted that matches no pointing movement.

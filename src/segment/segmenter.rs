@@ -421,13 +421,13 @@ impl Segmenter {
                         false => span,
                     }
                 };
+                // How long the current still run had held at the previous sample.
+                let held_before = m.still_since.map(|since| held(since, self.buf[j - 1].t));
                 // Early in the still run of a movement fast for the noise (before the run has
-                // held `offset_hold`) the still test allows STILL_RUN_HYSTERESIS times
-                // `still_sigmas`.
+                // held `offset_hold`): the still test allows STILL_RUN_HYSTERESIS times
+                // `still_sigmas`, and one non-still sample does not end the run.
                 let early = self.fast(m.peak, g)
-                    && m.still_since.is_some_and(|since| {
-                        held(since, self.buf[j - 1].t) < self.settings.offset_hold
-                    });
+                    && held_before.is_some_and(|h| h < self.settings.offset_hold);
                 let sigmas = match early {
                     true => STILL_RUN_HYSTERESIS * self.settings.still_sigmas,
                     false => self.settings.still_sigmas,
@@ -466,7 +466,7 @@ impl Segmenter {
                     // The rest ends: close on it if it lasted `offset_hold` and did not
                     // stop short of the bar on its way there, else the movement goes on.
                     (false, Some(since))
-                        if held(since, self.buf[j - 1].t) >= self.settings.offset_hold
+                        if held_before.is_some_and(|h| h >= self.settings.offset_hold)
                             && !self.stopped_short(&m, since, g - 1) =>
                     {
                         self.close(m, g - 1, out);
@@ -476,13 +476,7 @@ impl Segmenter {
                     // stopped when it is seen still) before the run has held `offset_hold`
                     // is noise (a 3-sigma test on every sample of a pause lets some through):
                     // the run goes on. A second one in a row ends it (arm above).
-                    (false, Some(since))
-                        if m.flicker.is_none()
-                            && self.fast(m.peak, g)
-                            && held(since, self.buf[j - 1].t) < self.settings.offset_hold =>
-                    {
-                        m.flicker = Some(g)
-                    }
+                    (false, Some(_)) if m.flicker.is_none() && early => m.flicker = Some(g),
                     (false, _) => m.end_still_run(),
                 }
                 self.phase = Phase::Moving(m);
