@@ -19,17 +19,34 @@ use rioc::segment::SegmenterSettings;
 /// Feeds `count` sessions of a class through the default segmenter and checks the
 /// targets of `rioc bench segment` on them.
 fn regression(class: ScenarioClass, count: u64) {
-    let settings = ScenarioSettings::class(class);
+    regression_of(
+        &format!("{class:?}"),
+        &ScenarioSettings::class(class),
+        count,
+    );
+}
+
+/// [`regression`] on sessions of `settings`, named `class` in the messages.
+fn regression_of(class: &str, settings: &ScenarioSettings, count: u64) {
     let seg = SegmenterSettings::default();
     let mut t = Tally::default();
-    for s in sessions(&settings, 1..1 + count) {
+    for s in sessions(settings, 1..1 + count) {
         let (d, dropped) = segment::detect(&seg, target(), &s).expect("segmenter");
-        assert_eq!(dropped, 0, "{class:?}: samples dropped");
+        assert_eq!(dropped, 0, "{class}: samples dropped");
         t.add(&s.labels, &d, &match_session(&s.labels, &d));
     }
     let ctx = format!(
-        "{class:?}: confusion {:?}, false {} / {}",
+        "{class}: confusion {:?}, false {} / {}",
         t.confusion, t.false_pointing, t.false_rejected
+    );
+    let medians = [&t.onset_error_s, &t.offset_error_s]
+        .map(|v| abs_percentiles(v).map(|p| p[0]).unwrap_or(f64::INFINITY));
+    eprintln!(
+        "{class}: recall {:?} precision {:?} median onset / offset error {:.4} / {:.4} s",
+        t.recall(),
+        t.precision(),
+        medians[0],
+        medians[1]
     );
     assert!(
         t.recall().is_some_and(|r| r >= 0.99),
@@ -43,8 +60,7 @@ fn regression(class: ScenarioClass, count: u64) {
     );
     assert_eq!(t.confusion[1][0], 0, "returns accepted; {ctx}");
     assert_eq!(t.false_pointing, 0, "{ctx}");
-    for (what, v) in [("onset", &t.onset_error_s), ("offset", &t.offset_error_s)] {
-        let median = abs_percentiles(v).map(|p| p[0]).unwrap_or(f64::INFINITY);
+    for (what, median) in ["onset", "offset"].into_iter().zip(medians) {
         assert!(median <= 0.030, "median {what} error {median} s; {ctx}");
     }
 }
@@ -67,13 +83,17 @@ macro_rules! class_tests {
 
 class_tests! {
     class_baseline => Baseline;
-    #[ignore = "issue 7 open: median onset error 45 ms > 30 ms over 40 sessions (recall 1.00)"]
+    #[ignore = "issue 7 open: median onset error 45 ms > 30 ms over 40 sessions (recall 1.00); \
+                the noise hides where a small DOC optimum starts (boundary.rs: \
+                small_doc_movements_are_not_told_from_longer_minimum_jerk_ones_at_0_3_deg)"]
     class_small_movements => SmallMovements;
     class_large_movements => LargeMovements;
     #[ignore = "issue 7 open: median offset error 42 ms > 30 ms over 40 sessions (recall 1.00)"]
     class_slow_movements => SlowMovements;
     class_fast_movements => FastMovements;
-    #[ignore = "issue 7 open: median onset error 64 ms > 30 ms over 40 sessions (recall 1.00)"]
+    #[ignore = "issue 7 open: median onset error 64 ms > 30 ms over 40 sessions (recall 1.00); \
+                the noise hides where a small DOC optimum starts (boundary.rs: \
+                small_doc_movements_are_not_told_from_longer_minimum_jerk_ones_at_0_3_deg)"]
     class_starts_near_the_bar => StartsNearTheBar;
     #[ignore = "issue 7 open: 2 of 206 pointing movements missed, 2 false acceptances over 40 sessions"]
     class_returns_near_the_bar => ReturnsNearTheBar;
@@ -87,6 +107,30 @@ class_tests! {
     class_minimum_jerk => MinimumJerk;
     class_joint_order => JointOrder;
     class_other_movements => OtherMovements;
+}
+
+/// The movements of the small-movement and starts-near-the-bar classes, made as joint-space
+/// minimum-jerk profiles instead of DOC optima, meet every target, boundaries included
+/// (medians 15 / 19 and 16 / 18 ms): what those two classes miss is the boundaries of DOC
+/// optima, whose start and end the noise hides
+/// (`small_doc_movements_are_not_told_from_longer_minimum_jerk_ones_at_0_3_deg` in
+/// `src/segment/boundary.rs`).
+#[test]
+fn small_and_near_minimum_jerk_movements_meet_every_target() {
+    for class in [
+        ScenarioClass::SmallMovements,
+        ScenarioClass::StartsNearTheBar,
+    ] {
+        let settings = ScenarioSettings {
+            source_shares: [0.0, 0.0, 1.0],
+            ..ScenarioSettings::class(class)
+        };
+        regression_of(
+            &format!("{class:?}, minimum jerk"),
+            &settings,
+            CLASS_SESSIONS,
+        );
+    }
 }
 
 /// Issue 7: no detection in 10 min of rest with 1 deg noise and 2 deg/min drift (100 Hz).

@@ -298,6 +298,117 @@ mod tests {
         assert!(worst <= 0.060, "best {best:?}");
     }
 
+    /// Noise-free progress of each pointing movement of `sessions` of `class` at 100 Hz, from
+    /// 0.3 s before its start to 0.3 s after its end, on the direction start to end
+    /// (0 before, 1 after), with the variance of one sample's progress at `noise_deg` on
+    /// each joint: `(t relative to the start, d, duration, variance)`.
+    fn doc_progress(
+        class: ScenarioClass,
+        sessions: std::ops::Range<u64>,
+        noise_deg: f64,
+    ) -> Vec<(Vec<f64>, Vec<f64>, f64, f64)> {
+        let setup = crate::cli::load_setup(None).expect("built-in arm");
+        let sc = ScenarioSettings::class(class);
+        let g = Generator::new(&setup.arm, &setup.ioc.ipm, &sc).expect("generator");
+        let mut out = Vec::new();
+        for seed in sessions {
+            let s = g.session(seed).expect("session");
+            for l in s.labels.iter().filter(|l| l.kind == LabelKind::Pointing) {
+                let (q0, q1) = (s.truth_at(l.start - 0.05).0, s.truth_at(l.end + 0.05).0);
+                let u = [q1[0] - q0[0], q1[1] - q0[1]];
+                let norm = u[0] * u[0] + u[1] * u[1];
+                let duration = l.end - l.start;
+                let t: Vec<f64> = (0..)
+                    .map(|k| k as f64 * 0.01 - 0.3)
+                    .take_while(|&x| x < duration + 0.3)
+                    .collect();
+                let d = t
+                    .iter()
+                    .map(|&x| {
+                        let q = s.truth_at(l.start + x).0;
+                        ((q[0] - q0[0]) * u[0] + (q[1] - q0[1]) * u[1]) / norm
+                    })
+                    .collect();
+                out.push((t, d, duration, noise_deg.to_radians().powi(2) / norm));
+            }
+        }
+        out
+    }
+
+    /// The whole-movement minimum-jerk profile `c + a s((t - t0) / T)` nearest to `d` in
+    /// least squares: `(t0, T, sse)`, on a 10 ms grid and then a 2 ms one.
+    fn nearest_min_jerk(t: &[f64], d: &[f64], duration: f64) -> (f64, f64, f64) {
+        let cost = |t0: f64, len: f64| sse_of_shape(t, d, |x| min_jerk((x - t0) / len));
+        let search = |t0s: Vec<f64>, lens: Vec<f64>| {
+            let mut best = (0.0, 1.0, f64::INFINITY);
+            for &t0 in &t0s {
+                for &len in &lens {
+                    let c = cost(t0, len);
+                    if c < best.2 {
+                        best = (t0, len, c);
+                    }
+                }
+            }
+            best
+        };
+        let grid = |lo: f64, hi: f64, step: f64| {
+            (0..=((hi - lo) / step).round() as usize)
+                .map(|i| lo + i as f64 * step)
+                .collect::<Vec<_>>()
+        };
+        let (t0, len, _) = search(
+            grid(-0.3, 0.3 * duration, 0.01),
+            grid(0.5 * duration, 2.0 * duration + 0.3, 0.01),
+        );
+        search(
+            grid(t0 - 0.01, t0 + 0.01, 0.002),
+            grid(len - 0.01, len + 0.01, 0.002),
+        )
+    }
+
+    #[test]
+    fn small_doc_movements_are_not_told_from_longer_minimum_jerk_ones_at_0_3_deg() {
+        // Why the boundaries of small DOC movements are uncertain by tens of ms (the
+        // ignored class tests of tests/segment_regression.rs): a DOC optimum of 2-5 deg
+        // leaves rest like t^1.7, and a symmetric minimum-jerk movement that starts some
+        // 60 ms earlier and ends some 60 ms later is within about one noise variance of it
+        // over the whole movement at 0.3 deg, so no fit of the stream can say which of the
+        // two it saw. Over 10-40 deg (the baseline class) the two are tens of variances
+        // apart. Measured (median over the movements): small 0.9 variances, onset -64 ms,
+        // offset +68 ms; baseline 39 variances.
+        let median = |mut v: Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        let measure = |class| {
+            let (mut chi, mut on, mut off) = (Vec::new(), Vec::new(), Vec::new());
+            for (t, d, duration, var) in doc_progress(class, 1_000_001..1_000_005, 0.3) {
+                let (t0, len, sse) = nearest_min_jerk(&t, &d, duration);
+                chi.push(sse / var);
+                on.push(t0);
+                off.push(t0 + len - duration);
+            }
+            assert!(chi.len() >= 12, "{class:?}: {} movements", chi.len());
+            let m = (median(chi), median(on), median(off));
+            eprintln!("{class:?}: {m:?}");
+            m
+        };
+        let (chi, on, off) = measure(ScenarioClass::SmallMovements);
+        assert!(chi < 3.0, "small: {chi} noise variances apart");
+        assert!(on < -0.045 && off > 0.045, "small: onset {on} offset {off}");
+        let (chi, on, off) = measure(ScenarioClass::StartsNearTheBar);
+        assert!(
+            chi < 3.0,
+            "starts near the bar: {chi} noise variances apart"
+        );
+        assert!(
+            on < -0.045 && off > 0.045,
+            "starts near: onset {on} offset {off}"
+        );
+        let (chi, ..) = measure(ScenarioClass::Baseline);
+        assert!(chi > 10.0, "baseline: {chi} noise variances apart");
+    }
+
     #[test]
     fn departures_in_noise_are_within_a_few_samples() {
         // Noise of 2 % of the travel (6 deg of travel at 0.12 deg), shapes and durations
