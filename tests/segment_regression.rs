@@ -91,14 +91,14 @@ class_tests! {
     #[ignore = "issue 7 open: median offset error 42 ms > 30 ms over 40 sessions (recall 1.00)"]
     class_slow_movements => SlowMovements;
     class_fast_movements => FastMovements;
-    #[ignore = "issue 7 open: median onset error 64 ms > 30 ms over 40 sessions (recall 1.00); \
+    #[ignore = "issue 7 open: median onset error 58 ms > 30 ms over 40 sessions (recall 1.00); \
                 the noise hides where a small DOC optimum starts (boundary.rs: \
                 small_doc_movements_are_not_told_from_longer_minimum_jerk_ones_at_0_3_deg)"]
     class_starts_near_the_bar => StartsNearTheBar;
     #[ignore = "issue 7 open: 2 of 206 pointing movements missed, 2 false acceptances over 40 sessions"]
     class_returns_near_the_bar => ReturnsNearTheBar;
     class_short_pauses => ShortPauses;
-    #[ignore = "issue 7 open: median onset error 33 ms > 30 ms over 40 sessions (30 Hz)"]
+    #[ignore = "issue 7 open: median offset error 31 ms > 30 ms over 40 sessions (30 Hz)"]
     class_low_rate => LowRate;
     class_high_rate => HighRate;
     class_velocities => Velocities;

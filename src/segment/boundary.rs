@@ -22,7 +22,7 @@ pub(crate) fn min_jerk(x: f64) -> f64 {
 }
 
 /// Sum of squared residuals of the least-squares fit `d ~ c + a u(t)` for a shape `u`.
-fn sse_of_shape(t: &[f64], d: &[f64], u: impl Fn(f64) -> f64) -> f64 {
+pub(crate) fn sse_of_shape(t: &[f64], d: &[f64], u: impl Fn(f64) -> f64) -> f64 {
     let n = t.len() as f64;
     let (mut su, mut suu, mut sd, mut sud, mut sdd) = (0.0, 0.0, 0.0, 0.0, 0.0);
     for (&ti, &di) in t.iter().zip(d) {
@@ -66,13 +66,16 @@ fn smoothed(d: &[f64], w: usize) -> Vec<f64> {
 /// (a DOC optimum: its torque jumps at the start and its speed peaks early) is taken over
 /// that one when its squared residuals are smaller by more than [`FRONT_LOADED_MARGIN`]
 /// times `noise_var`, the variance of one sample of `d` from the sensor noise
-/// ([`Departure::best`]). `None` when `d` never gets half way or too few samples precede
-/// that.
+/// ([`Departure::best`]). When minimum jerk does not explain the whole movement
+/// (`min_jerk_explains` false, [`super::profile`]), the published time is that of the best
+/// fit of all, with no margin. `None` when `d` never gets half way or too few samples
+/// precede that.
 pub(crate) fn fit_departure(
     t: &[f64],
     d: &[f64],
     smooth: usize,
     noise_var: f64,
+    min_jerk_explains: bool,
 ) -> Option<Departure> {
     if t.len() != d.len() || t.len() < 6 {
         return None;
@@ -110,6 +113,11 @@ pub(crate) fn fit_departure(
     };
     let kept = base.or(front)?.0;
     let best = match (base, front) {
+        _ if !min_jerk_explains => [fit_shape(t, d, t50, 0.0, 1.0), best_of(&SHAPES), front]
+            .into_iter()
+            .flatten()
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map_or(kept, |f| f.0),
         (Some(b), Some(f)) if f.1 < b.1 - FRONT_LOADED_MARGIN * noise_var => f.0,
         _ => kept,
     };
@@ -252,7 +260,7 @@ mod tests {
                     .iter()
                     .map(|&x| blend((x - 0.537) / (r * duration), beta))
                     .collect();
-                let t0 = fit_departure(&t, &d, 2, 0.0).expect("fit").best;
+                let t0 = fit_departure(&t, &d, 2, 0.0, true).expect("fit").best;
                 assert!((t0 - 0.537).abs() < 0.0015, "beta {beta} r {r}: {t0}");
             }
         }
@@ -283,7 +291,7 @@ mod tests {
                     ((q[0] - q0[0]) * u[0] + (q[1] - q0[1]) * u[1]) / norm
                 })
                 .collect();
-            let dep = fit_departure(&t, &d, 10, 0.0).expect("fit");
+            let dep = fit_departure(&t, &d, 10, 0.0, true).expect("fit");
             kept.push((dep.kept - l.start).abs());
             best.push((dep.best - l.start).abs());
         }
@@ -425,7 +433,7 @@ mod tests {
                 .iter()
                 .map(|&x| blend((x - 0.5) / duration, beta) + noise * rng.sample(normal))
                 .collect();
-            let Some(t0) = fit_departure(&t, &d, 3, noise * noise).map(|x| x.best) else {
+            let Some(t0) = fit_departure(&t, &d, 3, noise * noise, true).map(|x| x.best) else {
                 panic!("seed {seed}: no fit");
             };
             errors.push((t0 - 0.5).abs());
@@ -433,6 +441,37 @@ mod tests {
         errors.sort_by(f64::total_cmp);
         eprintln!("{errors:?}");
         assert!(errors[15] < 0.04, "{errors:?}");
+    }
+
+    #[test]
+    fn without_the_minimum_jerk_prior_a_minimum_acceleration_onset_is_found() {
+        // Minimum-acceleration rises (a DOC optimum leaves rest with a finite acceleration)
+        // of 0.6-1.4 s at 3 % noise (10 deg at 0.3 deg): with the prior, minimum jerk is
+        // often kept and the onset comes out tens of ms early; when the whole movement has
+        // said it is not minimum jerk ([`super::super::profile`]) the best fit is taken.
+        let normal = Normal::new(0.0, 1.0).expect("valid");
+        let (mut with, mut without) = (Vec::new(), Vec::new());
+        for seed in 0..40u64 {
+            let mut rng = StdRng::seed_from_u64(seed);
+            let duration = 0.6 + 0.02 * seed as f64;
+            let t: Vec<f64> = (0..300).map(|i| i as f64 * 0.01).collect();
+            let d: Vec<f64> = t
+                .iter()
+                .map(|&x| blend((x - 0.5) / duration, 1.0) + 0.03 * rng.sample(normal))
+                .collect();
+            let fit = |explains| fit_departure(&t, &d, 3, 9e-4, explains).expect("fit");
+            with.push((fit(true).best - 0.5).abs());
+            without.push((fit(false).best - 0.5).abs());
+        }
+        for v in [&mut with, &mut without] {
+            v.sort_by(f64::total_cmp);
+        }
+        assert!(
+            without[20] < 0.5 * with[20],
+            "{} vs {}",
+            without[20],
+            with[20]
+        );
     }
 
     #[test]

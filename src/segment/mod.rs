@@ -18,6 +18,9 @@
 //!   `refine` uses to place the onset and the offset on the posture; `refine` also bounds
 //!   the offset by the last posture clearly away from the final rest and ends the final
 //!   rest where the next movement's slow start begins.
+//! - `profile`: whether a symmetric minimum-jerk profile explains the whole movement; when
+//!   it does not, the published boundaries take the departure fit's best shape with no
+//!   preference for minimum jerk.
 //! - `pause`: a detection that is two movements with a brief pause between (a pointing
 //!   movement and its return, paused on the bar; a return and the next pointing movement,
 //!   paused off it) is split there.
@@ -43,6 +46,7 @@ mod input;
 mod movement;
 pub mod noise;
 mod pause;
+mod profile;
 mod refine;
 mod segmenter;
 mod settings;

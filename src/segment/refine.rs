@@ -8,6 +8,7 @@
 
 use super::boundary::{fit_departure, last_at_rest, nearest, speed_offset, speed_onset, Departure};
 use super::close::Motion;
+use super::profile;
 use super::segmenter::Segmenter;
 use std::collections::BTreeMap;
 
@@ -187,8 +188,10 @@ impl Segmenter {
             },
         );
         if far > 0 {
+            let explains = end_rest.is_none_or(|e| self.min_jerk_explains(m, until, e));
             let (far, d, var) = departure(&q[..=far], m.rest_mean, sigma);
-            if let Some(dep) = fit_departure(&t[..=far], &d, self.smooth_samples(), var) {
+            let fit = fit_departure(&t[..=far], &d, self.smooth_samples(), var, explains);
+            if let Some(dep) = fit {
                 return indices(dep, |t0| lo + nearest(&t, t0));
             }
         }
@@ -203,6 +206,38 @@ impl Segmenter {
             .max(self.settings.rest_fraction * m.peak);
         let on = lo + speed_onset(&speed, speed.len() - 1, near);
         (on, on)
+    }
+
+    /// Whether a symmetric minimum-jerk profile explains the whole movement `m`, from its
+    /// rest before to `until` in its final rest of mean posture `end_rest`
+    /// ([`profile::min_jerk_explains`] on the progress along the straight line between the
+    /// two rests, noise-weighted): when it does not, the published boundaries take the
+    /// departure fit's best shape with no preference for minimum jerk.
+    fn min_jerk_explains(&self, m: &Motion, until: usize, end_rest: [f64; 2]) -> bool {
+        let Some(sigma) = self.sigma() else {
+            return true;
+        };
+        let from = m.rest_mean;
+        let u = [
+            (end_rest[0] - from[0]) / (sigma[0] * sigma[0]),
+            (end_rest[1] - from[1]) / (sigma[1] * sigma[1]),
+        ];
+        let norm = (end_rest[0] - from[0]) * u[0] + (end_rest[1] - from[1]) * u[1];
+        if !norm.is_finite() || norm <= 0.0 {
+            return true;
+        }
+        let (t, d): (Vec<f64>, Vec<f64>) = self
+            .buf
+            .range(self.rest_start(m) - self.base..=until - self.base)
+            .map(|s| {
+                (
+                    s.t,
+                    ((s.q[0] - from[0]) * u[0] + (s.q[1] - from[1]) * u[1]) / norm,
+                )
+            })
+            .unzip();
+        // Var(sum_j u_j e_j) / norm^2 with Var(e_j) = sigma_j^2 is 1 / norm.
+        profile::min_jerk_explains(&t, &d, 1.0 / norm)
     }
 
     /// First sample (global index) of the rest before the movement `m`: from the floor (the
@@ -272,8 +307,10 @@ impl Segmenter {
         }
         let far = farthest(&rq, end_rest, sigma);
         if far > 0 {
+            let explains = self.min_jerk_explains(m, until, end_rest);
             let (far, d, var) = departure(&rq[..=far], end_rest, sigma);
-            if let Some(dep) = fit_departure(&rt[..=far], &d, self.smooth_samples(), var) {
+            let fit = fit_departure(&rt[..=far], &d, self.smooth_samples(), var, explains);
+            if let Some(dep) = fit {
                 return indices(dep, |t0| until - nearest(&rt, t0));
             }
         }
