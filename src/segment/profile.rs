@@ -135,7 +135,7 @@ pub(crate) fn min_jerk_explains(t: &[f64], d: &[f64], noise_var: f64) -> bool {
 }
 
 /// The samples averaged in bins of consecutive ones, at most [`MAX_POINTS`], with the
-/// variance of a bin's mean (that of the largest bin's, the smallest variance).
+/// variance of the mean of a full bin.
 fn binned(t: &[f64], d: &[f64], var: f64) -> (Vec<f64>, Vec<f64>, f64) {
     let size = t.len().div_ceil(MAX_POINTS).max(1);
     if size == 1 {
@@ -166,7 +166,7 @@ fn crossing(t: &[f64], d: &[f64], v: f64) -> Option<f64> {
 
 /// Smallest squared residual of `c + k s((t - t0) / T)` over `t0` and `T`: started where
 /// the shape's quartiles fall on the crossings `t25` and `t75`, then a grid around the
-/// best point, twice refined.
+/// best point, refined four times (to 0.1 % of the duration).
 fn best_sse(t: &[f64], d: &[f64], s: &Shape, t25: f64, t75: f64) -> f64 {
     let (x25, x75) = (s.quantile(0.25), s.quantile(0.75));
     let mut len = (t75 - t25) / (x75 - x25);
