@@ -380,10 +380,11 @@ mod tests {
         // ignored class tests of tests/segment_regression.rs): a DOC optimum of 2-5 deg
         // leaves rest like t^1.7, and a symmetric minimum-jerk movement that starts some
         // 60 ms earlier and ends some 60 ms later is within about one noise variance of it
-        // over the whole movement at 0.3 deg, so no fit of the stream can say which of the
+        // over the whole movement at 0.3 deg, so the stream says little about which of the
         // two it saw. Over 10-40 deg (the baseline class) the two are tens of variances
-        // apart. Measured (median over the movements): small 0.9 variances, onset -64 ms,
-        // offset +68 ms; baseline 39 variances.
+        // apart. Measured (medians over the movements of 4 sessions): small 0.87 variances,
+        // onset -58 ms, offset +58 ms; starts near the bar 1.34, -106 ms, +85 ms; baseline
+        // 71 variances.
         let median = |mut v: Vec<f64>| {
             v.sort_by(f64::total_cmp);
             v[v.len() / 2]
