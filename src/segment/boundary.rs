@@ -44,7 +44,7 @@ pub(crate) fn sse_of_shape(t: &[f64], d: &[f64], u: impl Fn(f64) -> f64) -> f64 
 }
 
 /// Centred moving average of `d` over `2 w + 1` samples (fewer at the ends).
-fn smoothed(d: &[f64], w: usize) -> Vec<f64> {
+pub(crate) fn smoothed(d: &[f64], w: usize) -> Vec<f64> {
     (0..d.len())
         .map(|i| {
             let (a, b) = (i.saturating_sub(w), (i + w).min(d.len() - 1));

@@ -149,13 +149,7 @@ fn binned(t: &[f64], d: &[f64], var: f64) -> (Vec<f64>, Vec<f64>, f64) {
 
 /// First time the moving average of 5 samples of `d` reaches `v`, between samples.
 fn crossing(t: &[f64], d: &[f64], v: f64) -> Option<f64> {
-    let n = d.len();
-    let sm: Vec<f64> = (0..n)
-        .map(|i| {
-            let (a, b) = (i.saturating_sub(2), (i + 2).min(n - 1));
-            d[a..=b].iter().sum::<f64>() / (b - a + 1) as f64
-        })
-        .collect();
+    let sm = super::boundary::smoothed(d, 2);
     let k = sm.iter().position(|&x| x >= v)?;
     if k == 0 {
         return None;

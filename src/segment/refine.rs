@@ -24,18 +24,31 @@ fn progress(q: &[[f64; 2]], from: [f64; 2], sigma: [f64; 2]) -> (Vec<f64>, f64) 
         .iter()
         .position(|p| dist2(*p, from, sigma) >= 0.25 * last)
         .unwrap_or(q.len().saturating_sub(1));
-    let toward = q[half];
+    let (d, var) = projection(q, from, q[half], sigma);
+    (d.into_iter().map(|x| 0.5 * x).collect(), 0.25 * var)
+}
+
+/// The postures `q` projected on the line from `from` to `toward`, noise-weighted (each
+/// joint by `1 / sigma^2`) and scaled to be 0 at `from` and 1 at `toward`, and the
+/// variance of one sample's projection from joint noise `sigma`: `1 / norm` with `norm` the
+/// squared distance from `from` to `toward` in noise units (`Var(sum_j u_j e_j) / norm^2`
+/// with `u_j = (toward_j - from_j) / sigma_j^2` and `Var(e_j) = sigma_j^2`).
+fn projection(
+    q: &[[f64; 2]],
+    from: [f64; 2],
+    toward: [f64; 2],
+    sigma: [f64; 2],
+) -> (Vec<f64>, f64) {
     let u = [
         (toward[0] - from[0]) / (sigma[0] * sigma[0]),
         (toward[1] - from[1]) / (sigma[1] * sigma[1]),
     ];
-    let norm = 2.0 * ((toward[0] - from[0]) * u[0] + (toward[1] - from[1]) * u[1]);
+    let norm = (toward[0] - from[0]) * u[0] + (toward[1] - from[1]) * u[1];
     let d = q
         .iter()
         .map(|p| ((p[0] - from[0]) * u[0] + (p[1] - from[1]) * u[1]) / norm)
         .collect();
-    // Var(sum_j u_j e_j) / norm^2 with Var(e_j) = sigma_j^2 is (norm / 2) / norm^2.
-    (d, 1.0 / (2.0 * norm))
+    (d, 1.0 / norm)
 }
 
 /// The progress of the departure `q` (up to the farthest posture, last) from `from`
@@ -217,27 +230,16 @@ impl Segmenter {
         let Some(sigma) = self.sigma() else {
             return true;
         };
-        let from = m.rest_mean;
-        let u = [
-            (end_rest[0] - from[0]) / (sigma[0] * sigma[0]),
-            (end_rest[1] - from[1]) / (sigma[1] * sigma[1]),
-        ];
-        let norm = (end_rest[0] - from[0]) * u[0] + (end_rest[1] - from[1]) * u[1];
-        if !norm.is_finite() || norm <= 0.0 {
-            return true;
-        }
-        let (t, d): (Vec<f64>, Vec<f64>) = self
+        let (t, q): (Vec<f64>, Vec<[f64; 2]>) = self
             .buf
             .range(self.rest_start(m) - self.base..=until - self.base)
-            .map(|s| {
-                (
-                    s.t,
-                    ((s.q[0] - from[0]) * u[0] + (s.q[1] - from[1]) * u[1]) / norm,
-                )
-            })
+            .map(|s| (s.t, s.q))
             .unzip();
-        // Var(sum_j u_j e_j) / norm^2 with Var(e_j) = sigma_j^2 is 1 / norm.
-        profile::min_jerk_explains(&t, &d, 1.0 / norm)
+        let (d, var) = projection(&q, m.rest_mean, end_rest, sigma);
+        if !var.is_finite() || var <= 0.0 {
+            return true;
+        }
+        profile::min_jerk_explains(&t, &d, var)
     }
 
     /// First sample (global index) of the rest before the movement `m`: from the floor (the
