@@ -69,6 +69,31 @@ fn check_session(s: &Session, settings: &ScenarioSettings, model: &ArmModel) {
             moved(l.start + 2e-3),
             "{id}: does not move right after the onset"
         );
+        // The slowest speed inside, against an independent sampling of the truth (every
+        // 0.1 ms over the middle 70 %; the label samples every millisecond): a minimum-jerk
+        // profile is slowest at 15 % and 85 % of its duration, 30 x^2 (1 - x)^2 / 1.875.
+        let (a, b) = (l.start + 0.15 * l.duration(), l.end - 0.15 * l.duration());
+        let n = ((b - a) / 1e-4).ceil() as usize;
+        let slowest = (0..=n)
+            .map(|i| {
+                let v = s.truth_at(a + (b - a) * i as f64 / n as f64).1;
+                v[0].hypot(v[1])
+            })
+            .fold(f64::INFINITY, f64::min)
+            / l.peak_speed;
+        assert!(
+            (0.0..=1.0).contains(&l.slowest_inside) && (l.slowest_inside - slowest).abs() < 0.01,
+            "{id}: slowest inside {} vs {slowest}",
+            l.slowest_inside
+        );
+        if l.source == Source::MinJerk {
+            let mj = 30.0 * 0.15f64.powi(2) * 0.85f64.powi(2) / 1.875;
+            assert!(
+                (l.slowest_inside - mj).abs() < 1e-3,
+                "{id}: {}",
+                l.slowest_inside
+            );
+        }
         let x_end = model.fingertip(l.q_end)[0] - settings.bar_x;
         let x_start = model.fingertip(l.q_start)[0] - settings.bar_x;
         assert!((l.end_offset_m - x_end).abs() < 1e-12, "{id}");
@@ -227,6 +252,7 @@ fn the_corpus_covers_every_variation() {
     assert!(any(&|l| pointing(l) && l.duration() < 0.4));
     assert!(any(&|l| pointing(l) && l.duration() > 2.0));
     assert!(any(&|l| pointing(l) && l.peak_speed < 0.15));
+    assert!(any(&|l| pointing(l) && l.slowest_inside < 0.2));
     assert!(any(&|l| l.rest_before < 0.2 && l.id > 0));
     assert!(any(&|l| l.rest_before > 5.0));
 }

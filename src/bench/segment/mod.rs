@@ -274,6 +274,11 @@ fn key(v: f64) -> String {
     format!("{v}")
 }
 
+/// A pointing movement whose speed falls below this share of its peak over the middle of
+/// its duration ([`crate::recording::scenario::Label::slowest_inside`]) has a group of its
+/// own: in the noise such a slowdown reads as a stop.
+const SLOW_INSIDE: f64 = 0.2;
+
 fn group_names(l: &crate::recording::scenario::Label) -> Vec<String> {
     let travel = match l.travel_deg {
         t if t < 5.0 => "travel 2-5 deg",
@@ -301,12 +306,17 @@ fn group_names(l: &crate::recording::scenario::Label) -> Vec<String> {
     } else {
         "rest before >= 0.3 s"
     };
+    let inside = if l.slowest_inside < SLOW_INSIDE {
+        "slows < 1/5 of peak inside"
+    } else {
+        "stays >= 1/5 of peak inside"
+    };
     let source = match l.source {
         Source::Doc => "source doc",
         Source::DocOtherArm => "source doc_other_arm",
         Source::MinJerk => "source min_jerk",
     };
-    [travel, duration, peak, start, pause, source]
+    [travel, duration, peak, start, pause, source, inside]
         .map(String::from)
         .to_vec()
 }

@@ -77,6 +77,11 @@ pub struct Label {
     pub end_offset_m: f64,
     /// Time at rest before the onset (s): the pause since the previous movement.
     pub rest_before: f64,
+    /// Smallest joint speed over the middle 70 % of the movement's duration, as a share of
+    /// its peak speed: about 0.26 for a single-peaked minimum-jerk profile, near 0 for a DOC
+    /// optimum that nearly stops on its way (where a joint reverses) or creeps into its
+    /// final posture.
+    pub slowest_inside: f64,
 }
 
 impl Label {

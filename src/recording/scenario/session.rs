@@ -51,6 +51,27 @@ impl Session {
     }
 }
 
+/// Share of a movement's duration at either end left out of [`slowest_inside`]: a
+/// point-to-point movement slows to rest there.
+const INSIDE_MARGIN: f64 = 0.15;
+
+/// Smallest joint speed |dq| (rad/s) of the phase `p` over the middle of its movement
+/// `start..end` (session time; [`INSIDE_MARGIN`] of the duration left out at either end),
+/// sampled every millisecond.
+fn slowest_inside(p: &Phase, start: f64, end: f64) -> f64 {
+    let (a, b) = (
+        start + INSIDE_MARGIN * (end - start),
+        end - INSIDE_MARGIN * (end - start),
+    );
+    let n = ((b - a) / 1e-3).ceil().max(1.0) as usize;
+    (0..=n)
+        .map(|i| {
+            let (_, v) = p.state(a + (b - a) * i as f64 / n as f64);
+            v[0].hypot(v[1])
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// Lays phases end to end and labels the movements.
 pub(super) struct Lay<'a> {
     reach: &'a Reach,
@@ -103,6 +124,10 @@ impl<'a> Lay<'a> {
         let start = self.t + m.idle[0];
         self.push(m.duration, m.motion);
         let end = self.t - m.idle[1];
+        let slowest_inside = self
+            .phases
+            .last()
+            .map_or(0.0, |p| slowest_inside(p, start, end));
         let end_offset_m = self.reach.offset(m.q_end);
         let [lo, hi] = self.settings.ambiguous_m;
         let ambiguous =
@@ -121,6 +146,7 @@ impl<'a> Lay<'a> {
             start_offset_m: self.reach.offset(m.q_start),
             end_offset_m,
             rest_before: self.last_rest,
+            slowest_inside: slowest_inside / m.peak_speed.max(f64::MIN_POSITIVE),
         });
         self.last_rest = 0.0;
     }
