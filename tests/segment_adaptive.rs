@@ -254,6 +254,61 @@ fn other_rates_with_jitter_and_drops() {
 }
 
 #[test]
+fn boundaries_fall_between_samples_at_30_hz() {
+    // At 30 Hz a sample is 33 ms: the published onset and offset are the boundary fits'
+    // times, within half a sampling interval of the first and last samples, and closer to
+    // the true boundaries than those samples' times.
+    let settings = SegmenterSettings::default();
+    let (mut fitted, mut snapped) = (Vec::new(), Vec::new());
+    let mut between = 0;
+    for seed in 200..230 {
+        let s = session(seed, 4, 30.0, 0.3);
+        for g in run(&s, &settings) {
+            let (first, last) = (g.t[0], g.t[g.t.len() - 1]);
+            // Within half the interval to the stream's sample on that side.
+            let i = s.t.partition_point(|&x| x < first);
+            let k = s.t.partition_point(|&x| x < last);
+            let within = |x: f64, at: usize| {
+                let side = if x < s.t[at] {
+                    at.checked_sub(1)
+                } else {
+                    Some(at + 1)
+                };
+                let half = side
+                    .and_then(|j| s.t.get(j))
+                    .map_or(0.0, |&n| 0.5 * (n - s.t[at]).abs());
+                (x - s.t[at]).abs() <= half + 1e-12
+            };
+            assert!(
+                within(g.start, i) && within(g.end, k),
+                "seed {seed} segment {}: [{}, {}] against samples [{first}, {last}]",
+                g.id,
+                g.start,
+                g.end
+            );
+            between += usize::from(g.start != first) + usize::from(g.end != last);
+            if g.verdict != Verdict::Pointing {
+                continue;
+            }
+            let Some(m) = s.moves.iter().find(|m| g.start < m.end && g.end > m.start) else {
+                continue;
+            };
+            fitted.extend([(g.start - m.start).abs(), (g.end - m.end).abs()]);
+            snapped.extend([(first - m.start).abs(), (last - m.end).abs()]);
+        }
+    }
+    assert!(fitted.len() >= 100, "{} boundaries", fitted.len());
+    assert!(
+        between * 2 >= fitted.len(),
+        "{between} of {} between samples",
+        fitted.len()
+    );
+    let (f, n) = (median(&mut fitted), median(&mut snapped));
+    eprintln!("median boundary error: fitted {f:.4} s, on the samples {n:.4} s");
+    assert!(f < n, "fitted {f} s, on the samples {n} s");
+}
+
+#[test]
 fn ten_minutes_of_drifting_rest_give_no_detection() {
     let settings = SegmenterSettings::default();
     let target = PointingTarget {

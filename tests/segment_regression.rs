@@ -88,17 +88,18 @@ class_tests! {
                 small_doc_movements_are_not_told_from_longer_minimum_jerk_ones_at_0_3_deg)"]
     class_small_movements => SmallMovements;
     class_large_movements => LargeMovements;
-    #[ignore = "issue 7 open: median offset error 42 ms > 30 ms over 40 sessions (recall 1.00)"]
+    #[ignore = "issue 7 open: median offset error 41 ms > 30 ms over 40 sessions (recall 1.00)"]
     class_slow_movements => SlowMovements;
     class_fast_movements => FastMovements;
     #[ignore = "issue 7 open: median onset error 58 ms > 30 ms over 40 sessions (recall 1.00); \
                 the noise hides where a small DOC optimum starts (boundary.rs: \
                 small_doc_movements_are_not_told_from_longer_minimum_jerk_ones_at_0_3_deg)"]
     class_starts_near_the_bar => StartsNearTheBar;
-    #[ignore = "issue 7 open: 2 of 206 pointing movements missed, 2 false acceptances over 40 sessions"]
+    #[ignore = "issue 7 open: 2 of 210 pointing movements missed, 2 false acceptances, median onset / \
+                offset error 65 / 58 ms > 30 ms over 40 sessions (the small DOC optima of \
+                class_small_movements)"]
     class_returns_near_the_bar => ReturnsNearTheBar;
     class_short_pauses => ShortPauses;
-    #[ignore = "issue 7 open: median offset error 31 ms > 30 ms over 40 sessions (30 Hz)"]
     class_low_rate => LowRate;
     class_high_rate => HighRate;
     class_velocities => Velocities;

@@ -22,7 +22,8 @@ pub fn cost_weights(result: &SegmentResult, frame_id: &str) -> CostWeights {
     )
 }
 
-/// The reconstructed movement as a `JointTrajectory` starting at the segment's onset, or
+/// The reconstructed movement as a `JointTrajectory` stamped with the segment's first
+/// sample (the reconstruction's time 0, within half a sampling interval of the onset), or
 /// `None` when the identification produced none.
 pub fn trajectory(
     result: &SegmentResult,
@@ -45,7 +46,10 @@ pub fn trajectory(
         })
         .collect();
     Some(JointTrajectory {
-        header: Header::new(stamp(result.start), frame_id),
+        header: Header::new(
+            stamp(result.observed_t.first().copied().unwrap_or(result.start)),
+            frame_id,
+        ),
         joint_names: joint_names.to_vec(),
         points,
     })

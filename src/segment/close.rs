@@ -302,6 +302,20 @@ impl Segmenter {
         self.phase = Phase::Rest;
     }
 
+    /// The time of a boundary on the sample `g` (global index): its fitted `time` when that
+    /// lies within half a sampling interval of the sample (on either side), else the
+    /// sample's time.
+    fn boundary_time(&self, g: usize, time: Option<f64>) -> f64 {
+        let j = g - self.base;
+        let tg = self.buf[j].t;
+        let half_step = |k: Option<usize>| {
+            k.and_then(|k| self.buf.get(k))
+                .map_or(0.0, |s| 0.5 * (s.t - tg).abs())
+        };
+        let (before, after) = (half_step(j.checked_sub(1)), half_step(Some(j + 1)));
+        time.map_or(tg, |x| x.clamp(tg - before, tg + after))
+    }
+
     #[allow(clippy::too_many_arguments)]
     fn emit(
         &mut self,
@@ -316,7 +330,8 @@ impl Segmenter {
     ) {
         // Published at the best-fitting boundaries (decided at `on..=off`); the final rest,
         // when it came to rest (up to `rest_until`), runs on from the published offset.
-        let (on, off) = self.published.borrow().bounds(on, off);
+        let bounds = self.published.borrow().bounds(on, off);
+        let (on, off) = (bounds.on, bounds.off);
         let (rest_after_t, rest_after_q): (Vec<f64>, Vec<[f64; 2]>) = match rest_until {
             Some(until) => self
                 .buf
@@ -350,8 +365,8 @@ impl Segmenter {
         }
         out.push(Segment {
             id: self.next_id,
-            start: t[0],
-            end: t[t.len() - 1],
+            start: self.boundary_time(on, bounds.on_time),
+            end: self.boundary_time(off, bounds.off_time),
             t,
             q,
             peak_speed: m.peak,

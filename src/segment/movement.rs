@@ -24,7 +24,9 @@ pub struct RestPosture {
 pub struct Segment {
     /// Sequential, from 0, over the segmenter's life.
     pub id: u32,
-    /// Onset and offset times, in the stream's seconds.
+    /// Onset and offset times, in the stream's seconds: the boundary fits' times, within
+    /// half a sampling interval of `t[0]` and of the last of `t` (the samples' own times
+    /// where no fit placed them, e.g. on clean data).
     pub start: f64,
     pub end: f64,
     pub t: Vec<f64>,

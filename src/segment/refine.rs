@@ -121,24 +121,66 @@ pub(super) struct FinalRest {
     pub samples: usize,
 }
 
-/// The published boundary (global index) of each fitted decision boundary, onsets and
-/// offsets apart; a boundary not fitted (clean data, a fallback, a clamp) is its own.
+/// A refined boundary: the decided sample (global index), the published one, and the
+/// published time when a fit placed it between samples (the departure fit's time, within
+/// half a sampling interval of the published sample).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Bound {
+    pub decided: usize,
+    pub published: usize,
+    pub time: Option<f64>,
+}
+
+impl Bound {
+    /// A boundary placed on the sample `g` (global index), decided and published alike.
+    fn at(g: usize) -> Self {
+        Self {
+            decided: g,
+            published: g,
+            time: None,
+        }
+    }
+}
+
+/// The published boundary (global index, fitted time) of each fitted decision boundary,
+/// onsets and offsets apart; a boundary not fitted (clean data, a fallback, a clamp) is
+/// its own sample.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Published {
-    onsets: BTreeMap<usize, usize>,
-    offsets: BTreeMap<usize, usize>,
+    onsets: BTreeMap<usize, (usize, Option<f64>)>,
+    offsets: BTreeMap<usize, (usize, Option<f64>)>,
+}
+
+/// The published boundaries of a segment: samples (global indices) and, where a fit placed
+/// them between samples, times.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Bounds {
+    pub on: usize,
+    pub off: usize,
+    pub on_time: Option<f64>,
+    pub off_time: Option<f64>,
 }
 
 impl Published {
-    /// The published `(onset, offset)` of a segment decided as `on..=off`: the decided
-    /// ones when the published would not keep the onset before the offset.
-    pub fn bounds(&self, on: usize, off: usize) -> (usize, usize) {
-        let p_on = self.onsets.get(&on).copied().unwrap_or(on);
-        let p_off = self.offsets.get(&off).copied().unwrap_or(off);
+    /// The published boundaries of a segment decided as `on..=off`: the decided ones (on
+    /// their samples) when the published would not keep the onset before the offset.
+    pub fn bounds(&self, on: usize, off: usize) -> Bounds {
+        let (p_on, on_time) = self.onsets.get(&on).copied().unwrap_or((on, None));
+        let (p_off, off_time) = self.offsets.get(&off).copied().unwrap_or((off, None));
         if p_on < p_off {
-            (p_on, p_off)
+            Bounds {
+                on: p_on,
+                off: p_off,
+                on_time,
+                off_time,
+            }
         } else {
-            (on, off)
+            Bounds {
+                on,
+                off,
+                on_time: None,
+                off_time: None,
+            }
         }
     }
 
@@ -150,13 +192,13 @@ impl Published {
 }
 
 impl Segmenter {
-    /// Notes `published` as the published boundary of the decided onset (or offset)
-    /// `decided`, and returns that.
-    fn note(&self, onset: bool, (decided, published): (usize, usize)) -> usize {
+    /// Notes the published boundary of the decided onset (or offset) `b.decided`, and
+    /// returns that.
+    fn note(&self, onset: bool, b: Bound) -> usize {
         let mut p = self.published.borrow_mut();
         let map = if onset { &mut p.onsets } else { &mut p.offsets };
-        map.insert(decided, published);
-        decided
+        map.insert(b.decided, (b.published, b.time));
+        b.decided
     }
 
     /// Half-width in samples of the smoothing used to locate the rise.
@@ -172,7 +214,7 @@ impl Segmenter {
     }
 
     /// The decided and the published onset (see [`Self::onset`]).
-    fn onsets(&self, m: &Motion, until: usize, end_rest: Option<[f64; 2]>) -> (usize, usize) {
+    fn onsets(&self, m: &Motion, until: usize, end_rest: Option<[f64; 2]>) -> Bound {
         let lo = self.rest_start(m);
         let (t, q): (Vec<f64>, Vec<[f64; 2]>) = self
             .buf
@@ -190,7 +232,7 @@ impl Segmenter {
                 })
                 .collect();
             if let Some(k) = last_at_rest(&dev, eps) {
-                return (lo + k, lo + k);
+                return Bound::at(lo + k);
             }
         }
         let far = end_rest.map_or_else(
@@ -205,7 +247,7 @@ impl Segmenter {
             let (far, d, var) = departure(&q[..=far], m.rest_mean, sigma);
             let fit = fit_departure(&t[..=far], &d, self.smooth_samples(), var, explains);
             if let Some(dep) = fit {
-                return indices(dep, |t0| lo + nearest(&t, t0));
+                return indices(dep, 1.0, |t0| lo + nearest(&t, t0));
             }
         }
         let speed: Vec<f64> = self
@@ -217,8 +259,7 @@ impl Segmenter {
             .settings
             .rest_speed
             .max(self.settings.rest_fraction * m.peak);
-        let on = lo + speed_onset(&speed, speed.len() - 1, near);
-        (on, on)
+        Bound::at(lo + speed_onset(&speed, speed.len() - 1, near))
     }
 
     /// Whether a symmetric minimum-jerk profile explains the whole movement `m`, from its
@@ -278,18 +319,20 @@ impl Segmenter {
     /// final rest ([`Self::last_away`]).
     pub(super) fn offset(&self, m: &Motion, on: usize, until: usize, rest: &FinalRest) -> usize {
         let away = self.last_away(on, rest.from, rest.mean, rest.samples);
-        let (decided, published) = self.fitted_offsets(m, on, until, rest.mean);
-        self.note(false, (decided.max(away), published.max(away)))
+        let b = self.fitted_offsets(m, on, until, rest.mean);
+        let published = b.published.max(away);
+        self.note(
+            false,
+            Bound {
+                decided: b.decided.max(away),
+                published,
+                time: b.time.filter(|_| published == b.published),
+            },
+        )
     }
 
     /// The decided and the published offset from the posture alone (see [`Self::offset`]).
-    fn fitted_offsets(
-        &self,
-        m: &Motion,
-        on: usize,
-        until: usize,
-        end_rest: [f64; 2],
-    ) -> (usize, usize) {
+    fn fitted_offsets(&self, m: &Motion, on: usize, until: usize, end_rest: [f64; 2]) -> Bound {
         let (t, q): (Vec<f64>, Vec<[f64; 2]>) = self
             .buf
             .range(on - self.base..=until - self.base)
@@ -304,7 +347,7 @@ impl Segmenter {
                 .map(|p| (p[0] - end_rest[0]).abs().max((p[1] - end_rest[1]).abs()))
                 .collect();
             if let Some(k) = last_at_rest(&dev, eps) {
-                return (until - k, until - k);
+                return Bound::at(until - k);
             }
         }
         let far = farthest(&rq, end_rest, sigma);
@@ -313,7 +356,7 @@ impl Segmenter {
             let (far, d, var) = departure(&rq[..=far], end_rest, sigma);
             let fit = fit_departure(&rt[..=far], &d, self.smooth_samples(), var, explains);
             if let Some(dep) = fit {
-                return indices(dep, |t0| until - nearest(&rt, t0));
+                return indices(dep, -1.0, |t0| until - nearest(&rt, t0));
             }
         }
         let from = m
@@ -331,7 +374,7 @@ impl Segmenter {
             .rest_speed
             .max(self.settings.rest_fraction * m.peak);
         let back = speed_offset(&speed, from.saturating_sub(self.smooth_samples()), near);
-        (on + back, on + back)
+        Bound::at(on + back)
     }
 
     /// The last sample (global index) in `on..=until` (up to the start of the still run
@@ -379,9 +422,14 @@ impl Segmenter {
     }
 }
 
-/// The global indices `(decided, published)` of a departure (`index` maps a time to one).
-fn indices(dep: Departure, index: impl Fn(f64) -> usize) -> (usize, usize) {
-    (index(dep.kept), index(dep.best))
+/// The boundary of a departure fitted on times `sign` times the stream's (`-1`: fitted
+/// backwards from the final rest); `index` maps a fitted time to a global index.
+fn indices(dep: Departure, sign: f64, index: impl Fn(f64) -> usize) -> Bound {
+    Bound {
+        decided: index(dep.kept),
+        published: index(dep.best),
+        time: Some(sign * dep.best),
+    }
 }
 
 /// Index of the posture nearest to `p` in noise units.

@@ -21,7 +21,8 @@ uint8 STATUS_STALLED=5
 std_msgs/Header header
 # Segment number, counted from 0 since the node started.
 uint32 segment_id
-# Onset and offset of the movement (stamps of the joint states).
+# Onset and offset of the movement (stream time): the boundary fits' times, within half a
+# sampling interval of the movement's first and last joint states (between two at low rates).
 builtin_interfaces/Time segment_start
 builtin_interfaces/Time segment_end
 # Cost term names, and their identified weights (same order, weights sum to 1; empty when rejected).
