@@ -193,6 +193,11 @@ pub struct SegmentReport {
     pub method: Method,
     /// Singular values of the Riemannian Jacobian dq/dgamma at the solution (largest first).
     pub singular_values: Vec<f64>,
+    /// The id of the segment this one continues (emitted just before it, rejected, and
+    /// covered by this one from its onset: the two were one movement); `null` for a
+    /// movement of its own.
+    #[serde(default)]
+    pub continues: Option<u32>,
     /// Noise and fit verdict (`noise_deg`, `within_noise`, `fit_ratio`, ...), flattened
     /// (boxed: most of a report's size, and absent for rejected segments).
     #[serde(flatten, default)]
@@ -221,6 +226,7 @@ impl SegmentReport {
             doc_solves: 0,
             method,
             singular_values: Vec::new(),
+            continues: None,
             fit: Box::default(),
         }
     }
@@ -348,6 +354,7 @@ mod tests {
             doc_solves: 20,
             method: Method::Rioc,
             singular_values: vec![],
+            continues: None,
             fit: Box::default(),
         };
         seg.fit.noise_deg = vec![0.3, 0.2];
@@ -370,6 +377,7 @@ mod tests {
             "noise_source",
             "chi2",
             "dof",
+            "continues",
         ] {
             old.as_object_mut().map(|o| o.remove(k));
         }

@@ -436,6 +436,7 @@ fn written_bags_read_back_in_rust_and_python() {
         noise_deg: vec![0.3, 0.25],
         within_noise: true,
         fit_ratio: 1.05,
+        continues_previous: true,
     };
     let trajectory = JointTrajectory {
         header: Header::new(

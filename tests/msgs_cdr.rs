@@ -172,6 +172,7 @@ fn cost_weights(rng: &mut StdRng) -> CostWeights {
         noise_deg: some_floats(rng, 4),
         within_noise: rng.random(),
         fit_ratio: float(rng),
+        continues_previous: rng.random(),
     }
 }
 

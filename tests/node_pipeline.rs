@@ -43,6 +43,7 @@ impl SegmentIdentifier for Double {
                 doc_solves: 12,
                 method: Method::Rioc,
                 singular_values: vec![2.0, 1.0],
+                continues: None,
                 fit: Default::default(),
             },
             reconstruction: Some(Reconstructed {

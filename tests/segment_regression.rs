@@ -14,7 +14,7 @@ use rioc::recording::scenario::{
     match_session, Detection, Label, LabelKind, Outcome, ScenarioClass, ScenarioSettings,
     SensorModel, Session, SessionScore, Tally,
 };
-use rioc::segment::SegmenterSettings;
+use rioc::segment::{JointInput, Segmenter, SegmenterSettings, Verdict};
 
 /// Feeds `count` sessions of a class through the default segmenter and checks the
 /// targets of `rioc bench segment` on them.
@@ -249,6 +249,53 @@ fn a_movement_that_nearly_stops_is_continued_as_one() {
     assert!(
         accepted as f64 >= 0.9 * continued as f64,
         "{accepted} of {continued} continued movements accepted; rejected: {rejected:?}"
+    );
+}
+
+/// A continued movement's segment names the one it continues (`continues`, the
+/// `continues_previous` of its `CostWeights`): the segment emitted just before it,
+/// rejected, from the same onset; no other segment names one.
+#[test]
+fn a_continued_movement_names_the_segment_it_continues() {
+    let settings = ScenarioSettings::class(ScenarioClass::SlowMovements);
+    let mut named = 0;
+    for s in sessions(&settings, 1..25) {
+        let mut seg = SegmenterSettings::default();
+        seg.joint_names = s.sensor.joints.clone();
+        let mut segmenter = Segmenter::new(seg, target()).expect("segmenter");
+        let mut out = Vec::new();
+        for k in 0..s.stream.len() {
+            let input = JointInput {
+                t: s.stream.t[k],
+                names: &s.stream.names,
+                position: s.stream.position(k),
+                velocity: s.stream.velocity(k),
+            };
+            out.extend(segmenter.push(&input).expect("valid sample"));
+        }
+        out.extend(segmenter.finish());
+        for k in 1..out.len() {
+            let (before, this) = (&out[k - 1], &out[k]);
+            let again = this.start == before.start && before.verdict != Verdict::Pointing;
+            assert_eq!(
+                this.continues,
+                again.then_some(before.id),
+                "seed {}: segment {} [{}, {}] after {} [{}, {}]",
+                s.seed,
+                this.id,
+                this.start,
+                this.end,
+                before.id,
+                before.start,
+                before.end
+            );
+            named += usize::from(again);
+        }
+        assert_eq!(out.first().and_then(|g| g.continues), None);
+    }
+    assert!(
+        named >= 3,
+        "only {named} continued movements in 24 sessions"
     );
 }
 

@@ -32,6 +32,8 @@ pub struct CostWeights {
     pub within_noise: bool,
     /// RMSE / noise; NaN when not available.
     pub fit_ratio: f64,
+    /// This movement continues segment `segment_id - 1` (published rejected before).
+    pub continues_previous: bool,
 }
 
 impl CostWeights {
@@ -84,6 +86,7 @@ impl CostWeights {
             noise_deg: report.fit.noise_deg.clone(),
             within_noise: report.fit.within_noise.unwrap_or(false),
             fit_ratio: report.fit.fit_ratio.unwrap_or(f64::NAN),
+            continues_previous: report.continues.is_some(),
         }
     }
 
@@ -125,6 +128,7 @@ mod tests {
             doc_solves: 12,
             method: Method::Bilevel,
             singular_values: vec![3.0, 1.0],
+            continues: Some(6),
             fit: Box::new(crate::report::FitReport {
                 noise_deg: vec![0.3, 0.5],
                 within_noise: Some(true),
@@ -164,11 +168,14 @@ mod tests {
         assert_eq!(msg.noise_deg, [0.3, 0.5]);
         assert!(msg.within_noise);
         assert_eq!(msg.fit_ratio, 1.1);
+        assert!(msg.continues_previous);
         // Not available: false and NaN.
         let mut bare = report(SegmentStatus::Rejected);
         *bare.fit = Default::default();
+        bare.continues = None;
         let msg = CostWeights::from_report(&bare, Header::default(), start, end);
         assert!(msg.noise_deg.is_empty() && !msg.within_noise && msg.fit_ratio.is_nan());
+        assert!(!msg.continues_previous);
     }
 
     #[test]

@@ -281,7 +281,10 @@ pub fn rejected(
 /// The result of `segment` from its identification (whose report already has the span).
 pub fn complete(segment: &Segment, identified: Identified) -> SegmentResult {
     SegmentResult {
-        report: identified.report,
+        report: SegmentReport {
+            continues: segment.continues,
+            ..identified.report
+        },
         start: segment.start,
         end: segment.end,
         reconstruction: identified.reconstruction,

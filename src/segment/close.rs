@@ -35,6 +35,8 @@ impl Motion {
 /// speed and rest before, and whether it ended on the bar.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Previous {
+    /// Its segment's id.
+    pub id: u32,
     pub on: usize,
     pub off: usize,
     pub peak: f64,
@@ -248,6 +250,7 @@ impl Segmenter {
             duration: rest_before.max(0.0),
         };
         self.previous = Some(Previous {
+            id: self.next_id,
             on,
             off,
             peak: m.peak,
@@ -268,6 +271,10 @@ impl Segmenter {
             check,
             out,
         );
+        if let Some(segment) = out.last_mut() {
+            // Just emitted: the first part of this movement, emitted before, is `p.id`.
+            segment.continues = continued.map(|p| p.id);
+        }
         self.floor = off;
         self.floor_t = t_off;
         self.phase = Phase::Rest;
@@ -379,6 +386,7 @@ impl Segmenter {
             rest_after_t,
             rest_after_q,
             pointing,
+            continues: None,
         });
         self.next_id += 1;
         self.published.borrow_mut().forget_before(self.base);

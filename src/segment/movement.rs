@@ -51,6 +51,10 @@ pub struct Segment {
     pub rest_after_q: Vec<[f64; 2]>,
     /// The pointing test's numbers (`None` when the movement did not come to rest).
     pub pointing: Option<PointingCheck>,
+    /// The id of the segment this one continues: the one emitted just before it (rejected:
+    /// it had not come to rest on the bar), which was the first part of this movement and
+    /// which this segment covers from its onset. `None` for a movement of its own.
+    pub continues: Option<u32>,
 }
 
 impl Default for Segment {
@@ -72,6 +76,7 @@ impl Default for Segment {
             rest_after_t: Vec::new(),
             rest_after_q: Vec::new(),
             pointing: None,
+            continues: None,
         }
     }
 }

@@ -220,7 +220,7 @@ def make_value(rng, typename):
                 "doc_solves": rng.randint(0, 2**32 - 1), "solve_time_s": rnd_float(rng),
                 "method": rng.choice(["rioc", "bilevel"]), "singular_values": rnd_floats(rng),
                 "noise_deg": rnd_floats(rng), "within_noise": rng.random() < 0.5,
-                "fit_ratio": rnd_float(rng)}
+                "fit_ratio": rnd_float(rng), "continues_previous": rng.random() < 0.5}
     if typename == "rioc_msgs/msg/SubjectWeights":
         excluded = rng.randint(0, 3)
         return {"header": rnd_header(rng), "estimate_id": rng.randint(0, 2**32 - 1),

@@ -55,3 +55,7 @@ float64[] noise_deg
 bool within_noise
 # RMSE / noise; NaN when not available.
 float64 fit_ratio
+# True when this movement continues the segment before it (segment_id - 1, published
+# rejected because it had not come to rest on the bar): the two were one movement, and this
+# message covers it from that segment's onset.
+bool continues_previous
