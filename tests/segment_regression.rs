@@ -260,8 +260,10 @@ fn a_continued_movement_names_the_segment_it_continues() {
     let settings = ScenarioSettings::class(ScenarioClass::SlowMovements);
     let mut named = 0;
     for s in sessions(&settings, 1..25) {
-        let mut seg = SegmenterSettings::default();
-        seg.joint_names = s.sensor.joints.clone();
+        let seg = SegmenterSettings {
+            joint_names: s.sensor.joints.clone(),
+            ..Default::default()
+        };
         let mut segmenter = Segmenter::new(seg, target()).expect("segmenter");
         let mut out = Vec::new();
         for k in 0..s.stream.len() {
