@@ -96,7 +96,16 @@ fn check(segs: &[Segment], s: &Stream, tol: f64) {
             tr.end
         );
         assert_eq!(seg.t.len(), seg.q.len());
-        assert_eq!(seg.t[0], seg.start);
+        // The fits' times, within half a sampling interval (100 Hz) of the first and last
+        // samples.
+        let last = seg.t[seg.t.len() - 1];
+        assert!(
+            (seg.start - seg.t[0]).abs() <= 0.005 + 1e-9 && (seg.end - last).abs() <= 0.005 + 1e-9,
+            "segment {k}: [{}, {}] against samples [{}, {last}]",
+            seg.start,
+            seg.end,
+            seg.t[0]
+        );
         assert!(seg.t.windows(2).all(|w| w[1] > w[0]));
     }
 }
