@@ -309,9 +309,9 @@ impl Segmenter {
         self.phase = Phase::Rest;
     }
 
-    /// The time of a boundary on the sample `g` (global index): its fitted `time` when that
-    /// lies within half a sampling interval of the sample (on either side), else the
-    /// sample's time.
+    /// The time of a boundary on the sample `g` (global index): its fitted `time`, clamped
+    /// to within half the interval to the neighbouring sample on each side (the sample's
+    /// own time without a fitted one).
     fn boundary_time(&self, g: usize, time: Option<f64>) -> f64 {
         let j = g - self.base;
         let tg = self.buf[j].t;
