@@ -14,7 +14,7 @@ use rioc::recording::scenario::{
     match_session, Detection, Label, LabelKind, Outcome, ScenarioClass, ScenarioSettings,
     SensorModel, Session, SessionScore, Tally,
 };
-use rioc::segment::{JointInput, Segmenter, SegmenterSettings, Verdict};
+use rioc::segment::{SegmenterSettings, Verdict};
 
 /// Feeds `count` sessions of a class through the default segmenter and checks the
 /// targets of `rioc bench segment` on them.
@@ -260,22 +260,8 @@ fn a_continued_movement_names_the_segment_it_continues() {
     let settings = ScenarioSettings::class(ScenarioClass::SlowMovements);
     let mut named = 0;
     for s in sessions(&settings, 1..25) {
-        let seg = SegmenterSettings {
-            joint_names: s.sensor.joints.clone(),
-            ..Default::default()
-        };
-        let mut segmenter = Segmenter::new(seg, target()).expect("segmenter");
-        let mut out = Vec::new();
-        for k in 0..s.stream.len() {
-            let input = JointInput {
-                t: s.stream.t[k],
-                names: &s.stream.names,
-                position: s.stream.position(k),
-                velocity: s.stream.velocity(k),
-            };
-            out.extend(segmenter.push(&input).expect("valid sample"));
-        }
-        out.extend(segmenter.finish());
+        let (out, _) =
+            segment::segments(&SegmenterSettings::default(), target(), &s).expect("segmenter");
         for k in 1..out.len() {
             let (before, this) = (&out[k - 1], &out[k]);
             let again = this.start == before.start && before.verdict != Verdict::Pointing;

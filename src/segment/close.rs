@@ -269,12 +269,9 @@ impl Segmenter {
             Some(rest_before),
             Some(until),
             check,
+            continued.map(|p| p.id),
             out,
         );
-        if let Some(segment) = out.last_mut() {
-            // Just emitted: the first part of this movement, emitted before, is `p.id`.
-            segment.continues = continued.map(|p| p.id);
-        }
         self.floor = off;
         self.floor_t = t_off;
         self.phase = Phase::Rest;
@@ -299,6 +296,7 @@ impl Segmenter {
             &m,
             Verdict::Rejected(reason),
             Some(rest_before),
+            None,
             None,
             None,
             out,
@@ -333,6 +331,7 @@ impl Segmenter {
         rest_before: Option<RestPosture>,
         rest_until: Option<usize>,
         pointing: Option<PointingCheck>,
+        continues: Option<u32>,
         out: &mut Vec<Segment>,
     ) {
         // Published at the best-fitting boundaries (decided at `on..=off`); the final rest,
@@ -386,7 +385,7 @@ impl Segmenter {
             rest_after_t,
             rest_after_q,
             pointing,
-            continues: None,
+            continues,
         });
         self.next_id += 1;
         self.published.borrow_mut().forget_before(self.base);

@@ -16,7 +16,7 @@ use crate::recording::scenario::{
     match_session, Detection, Generator, LabelKind, ScenarioClass, ScenarioSettings, SensorModel,
     Session, Source, Tally,
 };
-use crate::segment::{JointInput, PointingTarget, Segmenter, SegmenterSettings, Verdict};
+use crate::segment::{JointInput, PointingTarget, Segment, Segmenter, SegmenterSettings, Verdict};
 use anyhow::Context;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -186,25 +186,7 @@ pub fn detect_with_reasons(
     target: PointingTarget,
     session: &Session,
 ) -> anyhow::Result<(Vec<Detection>, Vec<Option<String>>, u64)> {
-    let mut settings = settings.clone();
-    settings.joint_names = session.sensor.joints.clone();
-    let mut segmenter = Segmenter::new(settings, target).context("segmenter settings")?;
-    let stream = &session.stream;
-    let mut segments = Vec::new();
-    let mut dropped = 0;
-    for k in 0..stream.len() {
-        let input = JointInput {
-            t: stream.t[k],
-            names: &stream.names,
-            position: stream.position(k),
-            velocity: stream.velocity(k),
-        };
-        match segmenter.push(&input) {
-            Ok(done) => segments.extend(done),
-            Err(_) => dropped += 1,
-        }
-    }
-    segments.extend(segmenter.finish());
+    let (segments, dropped) = segments(settings, target, session)?;
     let detections = segments
         .iter()
         .map(|s| Detection {
@@ -224,6 +206,35 @@ pub fn detect_with_reasons(
         })
         .collect();
     Ok((detections, reasons, dropped))
+}
+
+/// Every segment the segmenter (`settings`, with the session's joint names) emits over the
+/// session's stream, in order, and the number of samples it dropped.
+pub fn segments(
+    settings: &SegmenterSettings,
+    target: PointingTarget,
+    session: &Session,
+) -> anyhow::Result<(Vec<Segment>, u64)> {
+    let mut settings = settings.clone();
+    settings.joint_names = session.sensor.joints.clone();
+    let mut segmenter = Segmenter::new(settings, target).context("segmenter settings")?;
+    let stream = &session.stream;
+    let mut segments = Vec::new();
+    let mut dropped = 0;
+    for k in 0..stream.len() {
+        let input = JointInput {
+            t: stream.t[k],
+            names: &stream.names,
+            position: stream.position(k),
+            velocity: stream.velocity(k),
+        };
+        match segmenter.push(&input) {
+            Ok(done) => segments.extend(done),
+            Err(_) => dropped += 1,
+        }
+    }
+    segments.extend(segmenter.finish());
+    Ok((segments, dropped))
 }
 
 /// One JSON line of `--dump`: a session's sensor, labels, detections and outcomes.
