@@ -2,7 +2,9 @@
 //! drifting rest, a small `rioc bench segment` run, and the bench sessions each rule of
 //! `src/segment` was made for.
 //!
-//! Classes the segmenter of today fails are ignored with "issue 7 open: ..."; run them with
+//! Targets the segmenter of today misses are ignored with "issue 7 open: ..." (a class that
+//! misses only its boundary medians keeps its detection targets in the test run, and the
+//! medians go to an ignored `_boundaries` test); run them with
 //! `cargo test --test segment_regression -- --ignored`.
 
 mod common;
@@ -16,18 +18,31 @@ use rioc::recording::scenario::{
 };
 use rioc::segment::{SegmenterSettings, Verdict};
 
-/// Feeds `count` sessions of a class through the default segmenter and checks the
-/// targets of `rioc bench segment` on them.
-fn regression(class: ScenarioClass, count: u64) {
+/// Which targets of `rioc bench segment` a class test checks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Targets {
+    /// Recall, precision, no return and no unmatched detection accepted, and median
+    /// onset / offset errors of at most 30 ms.
+    All,
+    /// All but the boundary medians.
+    Detection,
+    /// The boundary medians only.
+    Boundaries,
+}
+
+/// Feeds `count` sessions of a class through the default segmenter and checks `targets`
+/// on them.
+fn regression(class: ScenarioClass, count: u64, targets: Targets) {
     regression_of(
         &format!("{class:?}"),
         &ScenarioSettings::class(class),
         count,
+        targets,
     );
 }
 
 /// [`regression`] on sessions of `settings`, named `class` in the messages.
-fn regression_of(class: &str, settings: &ScenarioSettings, count: u64) {
+fn regression_of(class: &str, settings: &ScenarioSettings, count: u64, targets: Targets) {
     let seg = SegmenterSettings::default();
     let mut t = Tally::default();
     for s in sessions(settings, 1..1 + count) {
@@ -48,20 +63,24 @@ fn regression_of(class: &str, settings: &ScenarioSettings, count: u64) {
         medians[0],
         medians[1]
     );
-    assert!(
-        t.recall().is_some_and(|r| r >= 0.99),
-        "recall {:?}; {ctx}",
-        t.recall()
-    );
-    assert!(
-        t.precision().is_some_and(|p| p >= 0.99),
-        "precision {:?}; {ctx}",
-        t.precision()
-    );
-    assert_eq!(t.confusion[1][0], 0, "returns accepted; {ctx}");
-    assert_eq!(t.false_pointing, 0, "{ctx}");
-    for (what, median) in ["onset", "offset"].into_iter().zip(medians) {
-        assert!(median <= 0.030, "median {what} error {median} s; {ctx}");
+    if targets != Targets::Boundaries {
+        assert!(
+            t.recall().is_some_and(|r| r >= 0.99),
+            "recall {:?}; {ctx}",
+            t.recall()
+        );
+        assert!(
+            t.precision().is_some_and(|p| p >= 0.99),
+            "precision {:?}; {ctx}",
+            t.precision()
+        );
+        assert_eq!(t.confusion[1][0], 0, "returns accepted; {ctx}");
+        assert_eq!(t.false_pointing, 0, "{ctx}");
+    }
+    if targets != Targets::Detection {
+        for (what, median) in ["onset", "offset"].into_iter().zip(medians) {
+            assert!(median <= 0.030, "median {what} error {median} s; {ctx}");
+        }
     }
 }
 
@@ -72,42 +91,48 @@ fn regression_of(class: &str, settings: &ScenarioSettings, count: u64) {
 const CLASS_SESSIONS: u64 = 40;
 
 macro_rules! class_tests {
-    ($($(#[$attr:meta])* $name:ident => $class:ident;)*) => {$(
+    ($($(#[$attr:meta])* $name:ident => $class:ident, $targets:ident;)*) => {$(
         $(#[$attr])*
         #[test]
         fn $name() {
-            regression(ScenarioClass::$class, CLASS_SESSIONS);
+            regression(ScenarioClass::$class, CLASS_SESSIONS, Targets::$targets);
         }
     )*};
 }
 
+// Where a class misses only its boundary medians, its detection targets run here and the
+// medians in an ignored `_boundaries` test, so that the recall and precision of that
+// class stay guarded.
 class_tests! {
-    class_baseline => Baseline;
-    #[ignore = "issue 7 open: median onset error 45 ms > 30 ms over 40 sessions (recall 1.00); \
+    class_baseline => Baseline, All;
+    class_small_movements => SmallMovements, Detection;
+    #[ignore = "issue 7 open: median onset / offset error 45 / 51 ms > 30 ms over 40 sessions; \
                 the noise hides where a small DOC optimum starts (boundary.rs: \
                 small_doc_movements_are_not_told_from_longer_minimum_jerk_ones_at_0_3_deg)"]
-    class_small_movements => SmallMovements;
-    class_large_movements => LargeMovements;
-    #[ignore = "issue 7 open: median offset error 41 ms > 30 ms over 40 sessions (recall 1.00)"]
-    class_slow_movements => SlowMovements;
-    class_fast_movements => FastMovements;
-    #[ignore = "issue 7 open: median onset error 58 ms > 30 ms over 40 sessions (recall 1.00); \
+    class_small_movements_boundaries => SmallMovements, Boundaries;
+    class_large_movements => LargeMovements, All;
+    class_slow_movements => SlowMovements, Detection;
+    #[ignore = "issue 7 open: median offset error 41 ms > 30 ms over 40 sessions"]
+    class_slow_movements_boundaries => SlowMovements, Boundaries;
+    class_fast_movements => FastMovements, All;
+    class_starts_near_the_bar => StartsNearTheBar, Detection;
+    #[ignore = "issue 7 open: median onset / offset error 58 / 59 ms > 30 ms over 40 sessions; \
                 the noise hides where a small DOC optimum starts (boundary.rs: \
                 small_doc_movements_are_not_told_from_longer_minimum_jerk_ones_at_0_3_deg)"]
-    class_starts_near_the_bar => StartsNearTheBar;
+    class_starts_near_the_bar_boundaries => StartsNearTheBar, Boundaries;
     #[ignore = "issue 7 open: 2 of 210 pointing movements missed, 2 false acceptances, median onset / \
                 offset error 65 / 58 ms > 30 ms over 40 sessions (the small DOC optima of \
                 class_small_movements)"]
-    class_returns_near_the_bar => ReturnsNearTheBar;
-    class_short_pauses => ShortPauses;
-    class_low_rate => LowRate;
-    class_high_rate => HighRate;
-    class_velocities => Velocities;
-    class_drift_and_long_rests => DriftAndLongRests;
-    class_other_arm => OtherArm;
-    class_minimum_jerk => MinimumJerk;
-    class_joint_order => JointOrder;
-    class_other_movements => OtherMovements;
+    class_returns_near_the_bar => ReturnsNearTheBar, All;
+    class_short_pauses => ShortPauses, All;
+    class_low_rate => LowRate, All;
+    class_high_rate => HighRate, All;
+    class_velocities => Velocities, All;
+    class_drift_and_long_rests => DriftAndLongRests, All;
+    class_other_arm => OtherArm, All;
+    class_minimum_jerk => MinimumJerk, All;
+    class_joint_order => JointOrder, All;
+    class_other_movements => OtherMovements, All;
 }
 
 /// The movements of the small-movement and starts-near-the-bar classes, made as joint-space
@@ -130,6 +155,7 @@ fn small_and_near_minimum_jerk_movements_meet_every_target() {
             &format!("{class:?}, minimum jerk"),
             &settings,
             CLASS_SESSIONS,
+            Targets::All,
         );
     }
 }
