@@ -42,6 +42,9 @@ rioc:
       pointing_factor: 4.0        # pointing: final rest's mean fingertip x within this x its std of bar_x,
       pointing_floor: 0.003       # ... floored at this [m]
       bar_tolerance: 0.015        # ... and capped at this less 2 std [m]
+      boundary_shape: minimum_jerk  # shape the published onset/offset prefer where the noise cannot tell (small or slow
+                                  # movements): minimum_jerk, or doc (DOC-like, front-loaded: for people who move like the
+                                  # model; small DOC movements 45 -> 18 ms, joint-space minimum-jerk ones 15 -> 48 ms)
     ioc:                          # identification (crate::ioc::IocSettings; others default;
                                   # the DOC solver is the `solver` section of arm_config)
       nodes: 50                   # DOC grid intervals N

@@ -51,7 +51,7 @@ fn overrides_apply_after_files_in_order() {
         "rioc:\n  ros__parameters:\n    bar_x: 0.6\n    segmenter:\n      onset_speed: 0.5\n",
     );
     let line = format!(
-        "--ros-args -p segmenter.joint_names:=[j1,j2] --params-file {} --params-file {} -p bar_x:=0.65 -p method:=bilevel",
+        "--ros-args -p segmenter.joint_names:=[j1,j2] --params-file {} --params-file {} -p bar_x:=0.65 -p method:=bilevel -p segmenter.boundary_shape:=doc",
         f1.display(),
         f2.display()
     );
@@ -64,6 +64,10 @@ fn overrides_apply_after_files_in_order() {
         ["j1".to_string(), "j2".to_string()]
     );
     assert_eq!(a.params.method, rioc::report::Method::Bilevel);
+    assert_eq!(
+        a.params.segmenter.boundary_shape,
+        rioc::segment::BoundaryShape::Doc
+    );
     assert_eq!(
         a.params.segmenter.offset_speed,
         NodeParams::default().segmenter.offset_speed
@@ -121,6 +125,11 @@ fn bad_arguments_say_what_is_wrong() {
     assert!(e.contains("bar_x") && e.contains("invalid type"), "{e}");
     let e = err("--ros-args -p segmenter.onset_speed:=0.01", None);
     assert!(e.contains("offset_speed"), "{e}");
+    let e = err("--ros-args -p segmenter.boundary_shape:=cubic", None);
+    assert!(
+        e.contains("boundary_shape") && e.contains("minimum_jerk") && e.contains("doc"),
+        "{e}"
+    );
     let e = err("--ros-args -p bar_x", None);
     assert!(e.contains("NAME:=VALUE"), "{e}");
     let e = err("--ros-args -p", None);

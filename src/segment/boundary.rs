@@ -12,6 +12,8 @@
 //! last sample still exactly at rest, and when the fit fails the speed falls back to near
 //! zero.
 
+use super::BoundaryShape;
+
 /// The fit uses the rise of `d` up to this fraction of the movement.
 pub(crate) const FIT_UP_TO: f64 = 0.5;
 
@@ -65,7 +67,8 @@ pub(crate) fn smoothed(d: &[f64], w: usize) -> Vec<f64> {
 /// by [`SHAPE_MARGIN`] residual variances ([`Departure::kept`]); a [`FRONT_LOADED`] shape
 /// (a DOC optimum: its torque jumps at the start and its speed peaks early) is taken over
 /// that one when its squared residuals are smaller by more than [`FRONT_LOADED_MARGIN`]
-/// times `noise_var`, the variance of one sample of `d` from the sensor noise
+/// times `noise_var`, the variance of one sample of `d` from the sensor noise, or, with
+/// `prefer` [`BoundaryShape::Doc`], unless they are larger by more than that
 /// ([`Departure::best`]). When minimum jerk does not explain the whole movement
 /// (`min_jerk_explains` false, [`super::profile`]), the published time is that of the best
 /// fit of all, with no margin. `None` when `d` never gets half way or too few samples
@@ -76,6 +79,7 @@ pub(crate) fn fit_departure(
     smooth: usize,
     noise_var: f64,
     min_jerk_explains: bool,
+    prefer: BoundaryShape,
 ) -> Option<Departure> {
     if t.len() != d.len() || t.len() < 6 {
         return None;
@@ -118,7 +122,18 @@ pub(crate) fn fit_departure(
             .flatten()
             .min_by(|a, b| a.1.total_cmp(&b.1))
             .map_or(kept, |f| f.0),
-        (Some(b), Some(f)) if f.1 < b.1 - FRONT_LOADED_MARGIN * noise_var => f.0,
+        (Some(b), Some(f)) => {
+            let margin = FRONT_LOADED_MARGIN * noise_var;
+            let front_wins = match prefer {
+                BoundaryShape::MinimumJerk => f.1 < b.1 - margin,
+                BoundaryShape::Doc => f.1 <= b.1 + margin,
+            };
+            if front_wins {
+                f.0
+            } else {
+                kept
+            }
+        }
         _ => kept,
     };
     Some(Departure { kept, best })
@@ -260,7 +275,9 @@ mod tests {
                     .iter()
                     .map(|&x| blend((x - 0.537) / (r * duration), beta))
                     .collect();
-                let t0 = fit_departure(&t, &d, 2, 0.0, true).expect("fit").best;
+                let t0 = fit_departure(&t, &d, 2, 0.0, true, BoundaryShape::MinimumJerk)
+                    .expect("fit")
+                    .best;
                 assert!((t0 - 0.537).abs() < 0.0015, "beta {beta} r {r}: {t0}");
             }
         }
@@ -291,7 +308,8 @@ mod tests {
                     ((q[0] - q0[0]) * u[0] + (q[1] - q0[1]) * u[1]) / norm
                 })
                 .collect();
-            let dep = fit_departure(&t, &d, 10, 0.0, true).expect("fit");
+            let dep =
+                fit_departure(&t, &d, 10, 0.0, true, BoundaryShape::MinimumJerk).expect("fit");
             kept.push((dep.kept - l.start).abs());
             best.push((dep.best - l.start).abs());
         }
@@ -434,7 +452,10 @@ mod tests {
                 .iter()
                 .map(|&x| blend((x - 0.5) / duration, beta) + noise * rng.sample(normal))
                 .collect();
-            let Some(t0) = fit_departure(&t, &d, 3, noise * noise, true).map(|x| x.best) else {
+            let Some(t0) =
+                fit_departure(&t, &d, 3, noise * noise, true, BoundaryShape::MinimumJerk)
+                    .map(|x| x.best)
+            else {
                 panic!("seed {seed}: no fit");
             };
             errors.push((t0 - 0.5).abs());
@@ -460,7 +481,9 @@ mod tests {
                 .iter()
                 .map(|&x| blend((x - 0.5) / duration, 1.0) + 0.03 * rng.sample(normal))
                 .collect();
-            let fit = |explains| fit_departure(&t, &d, 3, 9e-4, explains).expect("fit");
+            let fit = |explains| {
+                fit_departure(&t, &d, 3, 9e-4, explains, BoundaryShape::MinimumJerk).expect("fit")
+            };
             with.push((fit(true).best - 0.5).abs());
             without.push((fit(false).best - 0.5).abs());
         }

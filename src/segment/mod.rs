@@ -57,5 +57,5 @@ pub use input::{DropKind, DropReason, JointInput};
 pub use movement::{RestPosture, Segment, SegmenterStats};
 pub use noise::{rest_noise_deg, RestSliceError};
 pub use segmenter::Segmenter;
-pub use settings::{SegmenterSettings, SettingsError};
+pub use settings::{BoundaryShape, SegmenterSettings, SettingsError};
 pub use verdict::{pointing_test, PointingCheck, PointingTarget, PointingTolerance, Verdict};

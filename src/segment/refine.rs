@@ -201,6 +201,28 @@ impl Segmenter {
         b.decided
     }
 
+    /// [`fit_departure`] on the samples `t`, `q` up to `far` leaving the posture `from`
+    /// (the stream reversed for an offset).
+    fn departure_fit(
+        &self,
+        t: &[f64],
+        q: &[[f64; 2]],
+        far: usize,
+        from: [f64; 2],
+        sigma: [f64; 2],
+        explains: bool,
+    ) -> Option<Departure> {
+        let (far, d, var) = departure(&q[..=far], from, sigma);
+        fit_departure(
+            &t[..=far],
+            &d,
+            self.smooth_samples(),
+            var,
+            explains,
+            self.settings.boundary_shape,
+        )
+    }
+
     /// Half-width in samples of the smoothing used to locate the rise.
     fn smooth_samples(&self) -> usize {
         let dt = self.sampling_interval().unwrap_or(0.01);
@@ -244,9 +266,7 @@ impl Segmenter {
         );
         if far > 0 {
             let explains = end_rest.is_none_or(|e| self.min_jerk_explains(m, until, e));
-            let (far, d, var) = departure(&q[..=far], m.rest_mean, sigma);
-            let fit = fit_departure(&t[..=far], &d, self.smooth_samples(), var, explains);
-            if let Some(dep) = fit {
+            if let Some(dep) = self.departure_fit(&t, &q, far, m.rest_mean, sigma, explains) {
                 return indices(dep, 1.0, |t0| lo + nearest(&t, t0));
             }
         }
@@ -353,9 +373,7 @@ impl Segmenter {
         let far = farthest(&rq, end_rest, sigma);
         if far > 0 {
             let explains = self.min_jerk_explains(m, until, end_rest);
-            let (far, d, var) = departure(&rq[..=far], end_rest, sigma);
-            let fit = fit_departure(&rt[..=far], &d, self.smooth_samples(), var, explains);
-            if let Some(dep) = fit {
+            if let Some(dep) = self.departure_fit(&rt, &rq, far, end_rest, sigma, explains) {
                 return indices(dep, -1.0, |t0| until - nearest(&rt, t0));
             }
         }

@@ -100,6 +100,31 @@ pub struct SegmenterSettings {
     /// ... and at most this one (cap, m), less 2 standard deviations (a final rest too short
     /// or too noisy to tell the bar from the cap does not pass by chance).
     pub bar_tolerance: f64,
+    /// The shape the published onset and offset prefer where the noise cannot tell the
+    /// shapes apart (see [`BoundaryShape`]). The tests (rest before, continuation, duration)
+    /// do not depend on it.
+    pub boundary_shape: BoundaryShape,
+}
+
+/// The point-to-point shape the published boundaries prefer where the noise cannot tell
+/// them apart: small or slow movements for the noise (2-5 deg at 0.3 deg), whose minimum-jerk
+/// and DOC-like fits are within a few noise variances of each other but 40-60 ms apart in
+/// onset. Either choice meets a 30 ms median error for the movements that have its shape and
+/// misses it for the others (README, "Segmentation"). Where the whole movement says it is no
+/// minimum-jerk movement, the best fit is taken either way.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BoundaryShape {
+    /// The symmetric minimum jerk, unless a front-loaded shape (a DOC optimum's: its speed
+    /// peaks early) lowers the squared residuals by more than 2 noise variances of a sample.
+    #[default]
+    MinimumJerk,
+    /// A front-loaded shape, unless minimum jerk lowers the squared residuals by more than 2
+    /// noise variances: for people who move like the arm model's DOC optima (the premise of
+    /// the identification). Small DOC movements at 0.3 deg then come to a median onset /
+    /// offset error of 18 / 19 ms instead of 45 / 51 ms, and joint-space minimum-jerk ones of
+    /// 2-30 deg to 48 / 59 ms instead of 15 / 15 ms.
+    Doc,
 }
 
 impl Default for SegmenterSettings {
@@ -127,6 +152,7 @@ impl Default for SegmenterSettings {
             pointing_factor: 4.0,
             pointing_floor: 0.003,
             bar_tolerance: 0.015,
+            boundary_shape: BoundaryShape::MinimumJerk,
         }
     }
 }
