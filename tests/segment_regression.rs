@@ -34,6 +34,7 @@ enum Targets {
 /// on them.
 fn regression(class: ScenarioClass, count: u64, targets: Targets) {
     regression_of(
+        &SegmenterSettings::default(),
         &format!("{class:?}"),
         &ScenarioSettings::class(class),
         count,
@@ -41,19 +42,9 @@ fn regression(class: ScenarioClass, count: u64, targets: Targets) {
     );
 }
 
-/// [`regression`] on sessions of `settings`, named `class` in the messages.
-fn regression_of(class: &str, settings: &ScenarioSettings, count: u64, targets: Targets) {
-    regression_with(
-        &SegmenterSettings::default(),
-        class,
-        settings,
-        count,
-        targets,
-    );
-}
-
-/// [`regression_of`] with the segmenter settings `seg`.
-fn regression_with(
+/// [`regression`] with the segmenter settings `seg` on sessions of `settings`, named
+/// `class` in the messages.
+fn regression_of(
     seg: &SegmenterSettings,
     class: &str,
     settings: &ScenarioSettings,
@@ -160,7 +151,7 @@ fn small_doc_movements_meet_every_target_with_the_doc_boundary_shape() {
         boundary_shape: BoundaryShape::Doc,
         ..SegmenterSettings::default()
     };
-    regression_with(
+    regression_of(
         &seg,
         "SmallMovements, doc boundary shape",
         &ScenarioSettings::class(ScenarioClass::SmallMovements),
@@ -186,6 +177,7 @@ fn small_and_near_minimum_jerk_movements_meet_every_target() {
             ..ScenarioSettings::class(class)
         };
         regression_of(
+            &SegmenterSettings::default(),
             &format!("{class:?}, minimum jerk"),
             &settings,
             CLASS_SESSIONS,

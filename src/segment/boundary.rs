@@ -131,7 +131,7 @@ pub(crate) fn fit_departure(
             if front_wins {
                 f.0
             } else {
-                kept
+                b.0
             }
         }
         _ => kept,
